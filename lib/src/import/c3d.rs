@@ -457,7 +457,11 @@ fn parse_params(b: &[u8], p: Processor) -> Result<Vec<Param>, Error> {
         let off = p.i16([bytes.get(off_pos)?, bytes.get(off_pos + 1)?]);
         let body = off_pos + 2;
         if id < 0 {
-            groups.push((-id, name));
+            // −128 has no positive counterpart in i8: not a group number a writer can make.
+            let Some(gid) = id.checked_neg() else {
+                return Err(format!("bad C3D parameter section: group number {id} at byte {}", pos + 2));
+            };
+            groups.push((gid, name));
         } else {
             let kind = bytes.get(body)? as i8;
             let ndims = bytes.get(body + 1)? as usize;

@@ -6,6 +6,7 @@
 //! to the next task's first sample, re-expressed in the task frame ([`taskframe`]).
 //! `docs/orient.md` describes the method, the flags and every decision.
 
+pub mod fixed;
 pub mod madgwick;
 pub mod taskframe;
 pub mod valenti;

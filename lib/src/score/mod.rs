@@ -5,6 +5,7 @@
 pub mod aggregate;
 pub mod errors;
 pub mod plot;
+pub mod segments;
 pub mod slides;
 pub mod stats;
 pub mod table;

@@ -12,6 +12,8 @@ pub mod dynamos;
 pub mod events;
 pub mod otsu;
 pub mod postprocess;
+pub mod slides;
+pub mod slides_tool;
 pub mod tasks;
 pub mod tool;
 pub mod validate;

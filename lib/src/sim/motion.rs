@@ -120,6 +120,9 @@ pub struct Segment {
     pub terms: Vec<(Vector3<f64>, Fun)>,
     pub turn: Option<Turn>,
     pub labels: Labels,
+    /// Absolute time after which the segment's motion goes on unlabelled (static labels):
+    /// a slide's ring-down after it has decayed below detection. `INFINITY` = whole segment.
+    pub labels_until: f64,
 }
 
 impl Segment {
@@ -219,7 +222,11 @@ impl Timeline {
         if t < 0.0 || t > self.end() {
             return Labels::default();
         }
-        self.segs.get(self.index(t)).map(|s| s.labels).unwrap_or_default()
+        match self.segs.get(self.index(t)) {
+            Some(s) if t > s.labels_until => Labels::default(),
+            Some(s) => s.labels,
+            None => Labels::default(),
+        }
     }
 
     pub fn frame(&self, task: u32) -> Option<&TaskFrame> {
@@ -263,13 +270,38 @@ impl Builder {
         turn: Option<Turn>,
         labels: Labels,
     ) -> [f64; 2] {
-        let seg = Segment { t0: self.t, dur: dur.max(1e-6), p0: self.p, q0: self.q, terms, turn, labels };
+        let seg = Segment {
+            t0: self.t,
+            dur: dur.max(1e-6),
+            p0: self.p,
+            q0: self.q,
+            terms,
+            turn,
+            labels,
+            labels_until: f64::INFINITY,
+        };
         let end = seg.eval(seg.t1());
         let span = [seg.t0, seg.t1()];
         self.t = seg.t1();
         self.p = end.pos;
         self.q = end.q;
         self.tl.segs.push(seg);
+        span
+    }
+
+    /// Like [`Builder::push`], but the labels end `labelled` seconds into the segment; the
+    /// rest of its motion carries static labels.
+    pub fn push_labelled(
+        &mut self,
+        dur: f64,
+        labelled: f64,
+        terms: Vec<(Vector3<f64>, Fun)>,
+        labels: Labels,
+    ) -> [f64; 2] {
+        let span = self.push(dur, terms, None, labels);
+        if let Some(seg) = self.tl.segs.last_mut() {
+            seg.labels_until = span[0] + labelled.min(dur);
+        }
         span
     }
 

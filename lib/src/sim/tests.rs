@@ -8,7 +8,7 @@ use serde_json::Value;
 use super::motion::{Fun, Timeline};
 use super::protocols::{bench, calib, r2g};
 use super::sensor::{Clock, Noise, Sensor};
-use super::write::{Trajectory, specific_force};
+use super::write::{Trajectory, interval_mean, specific_force};
 use super::*;
 use crate::schema::G;
 
@@ -241,9 +241,10 @@ fn files_match_the_model_on_both_clocks() {
     for (k, r) in imu.iter().enumerate() {
         let t = r["t"].as_f64().unwrap();
         assert!((t - k as f64 / 115.0).abs() < 1e-9);
-        let kin = tl.kin(clock.to_mocap(k as f64 / 115.0));
-        assert!((v3(&r["acc"]) - specific_force(&kin)).amax() < 1e-7);
-        assert!((v3(&r["gyr"]) - kin.omega).amax() < 1e-8);
+        let h = 0.5 * (clock.to_mocap(1.0 / 115.0) - clock.to_mocap(0.0));
+        let (kin, f, w) = interval_mean(&tl, clock.to_mocap(k as f64 / 115.0), h);
+        assert!((v3(&r["acc"]) - f).amax() < 1e-7);
+        assert!((v3(&r["gyr"]) - w).amax() < 1e-8);
         assert!((v3(&r["mag"]) - kin.q.inverse() * sensor.field_lab).amax() < 1e-4);
         assert_eq!(r["subject"], 1);
     }
@@ -472,7 +473,9 @@ fn calib_poses_and_rotation_angles() {
         let mut want2 = Vector3::zeros();
         want2[axis] = if pose.ends_with('+') { G } else { -G };
         let _ = want;
-        for r in sel {
+        // The first and last labelled samples average over an interval that reaches into
+        // the moves before and after the pose (the sensor integrates over its sample period).
+        for r in &sel[1..sel.len() - 1] {
             assert!((v3(&r["acc"]) - want2).amax() < 1e-6, "{pose}");
             assert!(v3(&r["gyr"]).amax() < 1e-9);
         }
@@ -486,7 +489,9 @@ fn calib_poses_and_rotation_angles() {
         }
         let want = (-270.0f64).to_radians() / (1.0 + drift);
         assert!((ang[axis] - want).abs() < 1e-5, "{label}: {} vs {want}", ang[axis]);
-        assert!(ang.iter().enumerate().all(|(k, a)| k == axis || a.abs() < 1e-9));
+        // Off-axis: only where a sample interval straddles two segments (the integrating
+        // sensor composes their rotations), far below a calibration's resolution.
+        assert!(ang.iter().enumerate().all(|(k, a)| k == axis || a.abs() < 1e-6), "{label}: {ang}");
     }
     assert_eq!(meta["calib"]["rotations"][0]["sign"], -1);
     let _ = std::fs::remove_dir_all(&d);
@@ -511,9 +516,21 @@ fn bench_axes_slides_and_collisions() {
             // Gravity removed, the named axis reads +a within the mounting error (0.5° typical).
             assert!((f.dot(along) - a).abs() < 0.01 * a, "{name}: {f}");
             assert!((f - along * a).norm() < 0.05 * a, "{name}: {f}");
-            // Ring-down: at rest by the recorded end.
-            let ke = tl.kin(s["end"].as_f64().unwrap() - 1e-9);
+            // Ring-down: at rest by its recorded end; the labelled slide ends when the
+            // envelope v·e^{−ζω_n s} is 1 % of the impact speed v (|vel| ≤ that bound there,
+            // and the last labelled instant is the slide's, the next one static).
+            let ke = tl.kin(s["ring_down_end"].as_f64().unwrap() - 1e-9);
             assert!(ke.vel.norm() < 1e-6);
+            let te = s["end"].as_f64().unwrap();
+            let v_imp = s["impact_speed_m_s"].as_f64().unwrap();
+            let zw = 2.0
+                * std::f64::consts::PI
+                * s["collision"]["freq_hz"].as_f64().unwrap()
+                * s["collision"]["zeta"].as_f64().unwrap();
+            assert!(((te - ti) * zw - 100f64.ln()).abs() < 1e-9 * zw.max(1.0));
+            assert!(tl.kin(te).vel.norm() <= 0.0103 * v_imp, "{name}: {}", tl.kin(te).vel.norm());
+            assert!(tl.labels(te - 1e-6).moving);
+            assert_eq!(tl.labels(te + 1e-6), super::motion::Labels::default());
             let peak = (0..200)
                 .map(|i| specific_force(&tl.kin(ti + i as f64 * 1e-3)).dot(along))
                 .fold(0.0f64, |m, x| m.max(x.abs()));
@@ -661,4 +678,33 @@ fn from_mocap_survives_mutated_input() {
     }
     debug(format!("from-mocap fuzz: {ok} ok, {err} errors"));
     assert!(ok > 0 && err > 0, "ok {ok}, err {err}");
+}
+
+/// The integrating sensor (`interval_mean`) against an independent quadrature: the mean of
+/// the point specific force and angular velocity over the sample interval by a 2000-point
+/// midpoint rule, at instants of every kind (holds, reaches with turns, the cart's
+/// acceleration, its impact and ring-down). Tolerances: 2e-3 m/s² and 1e-3 rad/s (the
+/// rotation of the sensor inside 8.7 ms is a second-order term, ≈ ω²h²g/6).
+#[test]
+fn integrating_sensor_is_the_interval_mean() {
+    let h = 0.5 / 115.0;
+    let subj = r2g::Subject::draw(2, 1, &[]);
+    let (r2, _) = r2g::build(2, &subj, 1, 2);
+    let (be, meta) = bench::build(2, Noise::Typical, 0, 2);
+    let impact = meta["bench"]["slides"][0]["impact"].as_f64().unwrap();
+    let mut times: Vec<(&Timeline, f64)> = (0..400).map(|i| (&r2, 20.0 + i as f64 * 0.11)).collect();
+    times.extend((0..200).map(|i| (&be, impact - 0.3 + i as f64 * 0.0031)));
+    let mut worst = (0.0f64, 0.0f64);
+    for (tl, tm) in times {
+        let (_, f, w) = interval_mean(tl, tm, h);
+        let n = 2000;
+        let (mut fq, mut wq) = (Vector3::zeros(), Vector3::zeros());
+        for j in 0..n {
+            let k = tl.kin(tm - h + (j as f64 + 0.5) * 2.0 * h / n as f64);
+            fq += specific_force(&k) / n as f64;
+            wq += k.omega / n as f64;
+        }
+        worst = (worst.0.max((f - fq).amax()), worst.1.max((w - wq).amax()));
+    }
+    assert!(worst.0 < 2e-3 && worst.1 < 1e-3, "{worst:?}");
 }

@@ -56,6 +56,30 @@ pub fn specific_force(k: &Kin) -> Vector3<f64> {
     k.q.inverse() * (k.acc + Vector3::new(0.0, 0.0, G))
 }
 
+/// What the accelerometer and gyroscope of an integrating IMU report for the sample at
+/// mocap time `tm`: the mean specific force and the mean angular velocity over its sample
+/// interval `[tm − h, tm + h]`, in the sensor frame at `tm`.
+///
+/// A point sample of the true signal would alias whatever the sensor's bandwidth removes
+/// (the cart's collision is a jump of ≈ 20 m/s² followed by a 12–18 Hz ring-down: point
+/// samples at 115 Hz integrate it with a velocity error of ≈ 0.05 m/s per slide). Real MEMS
+/// IMUs low-pass before they decimate, and strap-down IMUs output Δv/Δt and Δθ/Δt; this is
+/// the latter: Δv from the exact velocities at the interval's ends (rotated at its centre:
+/// exact while the sensor does not turn, second order in ω·2h otherwise), Δθ from the
+/// relative rotation between its ends (exact for the simulator's one-axis turns).
+pub fn interval_mean<T: Trajectory + ?Sized>(traj: &T, tm: f64, h: f64) -> (Kin, Vector3<f64>, Vector3<f64>) {
+    let c = traj.kin(tm);
+    if h <= 0.0 {
+        return (c, specific_force(&c), c.omega);
+    }
+    let a = traj.kin(tm - h);
+    let b = traj.kin(tm + h);
+    let f = c.q.inverse() * ((b.vel - a.vel) / (2.0 * h) + Vector3::new(0.0, 0.0, G));
+    let turn = (a.q.inverse() * b.q).scaled_axis() / (2.0 * h);
+    let omega = (c.q.inverse() * a.q) * turn;
+    (c, f, omega)
+}
+
 /// One recording to write.
 pub struct Recording<'a> {
     pub dir: PathBuf,
@@ -191,8 +215,8 @@ pub fn write_recording(rec: &Recording) -> Result<Written> {
         for k in 0..count {
             let t_imu = k as f64 / s.rate_hz;
             let tm = rec.clock.to_mocap(t_imu);
-            let kin = rec.traj.kin(tm);
-            let f = specific_force(&kin);
+            let (kin, f, omega) =
+                interval_mean(rec.traj, tm, 0.5 * rec.clock.to_mocap(dt) - 0.5 * rec.clock.to_mocap(0.0));
             let m_true = kin.q.inverse() * s.field_lab;
             let (na, ng, nm) = if s.noise == sensor::Noise::None {
                 (Vector3::zeros(), Vector3::zeros(), Vector3::zeros())
@@ -200,7 +224,7 @@ pub fn write_recording(rec: &Recording) -> Result<Written> {
                 (sensor::noise3(&mut r), sensor::noise3(&mut r), sensor::noise3(&mut r))
             };
             let (acc, _) = s.acc.measure(&f, &s.acc.bias, &na);
-            let (gyr, _) = s.gyr.measure(&kin.omega, &b_g, &ng);
+            let (gyr, _) = s.gyr.measure(&omega, &b_g, &ng);
             let (mag, _) = s.mag.measure(&m_true, &s.mag.bias, &nm);
             if rw > 0.0 {
                 b_g += sensor::noise3(&mut r) * rw;

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
+use imutraj::orient::fixed::FixedOptions;
 use imutraj::orient::{Gravity, Options};
 
 /// Orientation of the sensor in each task's frame (`q`), the acceleration in that frame
@@ -48,6 +49,11 @@ struct Args {
     /// A time step longer than this counts as a gap (like `gap: true`), s.
     #[arg(long, default_value_t = 0.25)]
     max_dt: f64,
+    /// The sensor does not rotate (a cart on rails, thesis ch. 2): `q` is the identity and
+    /// `acc_free` is `acc` minus its mean over the first SECONDS of the stream, in the
+    /// sensor frame. The window must be static (‖gyr‖ < --static-gyr).
+    #[arg(long, value_name = "SECONDS", conflicts_with_all = ["marg", "no_gyro_bias", "gravity"])]
+    fixed_frame: Option<f64>,
     /// Write a JSON report (per-task initial attitude, bias, skipped tasks) to this file.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -61,6 +67,10 @@ enum GravityArg {
 
 fn main() -> ExitCode {
     let a = Args::parse();
+    if let Some(window_s) = a.fixed_frame {
+        let opt = FixedOptions { window_s, static_gyr: a.static_gyr, report: a.report };
+        return imutraj::cli::run("orient", || imutraj::orient::fixed::run(a.input.as_deref(), &opt));
+    }
     let opt = Options {
         beta: a.beta,
         marg: a.marg,

@@ -64,9 +64,81 @@ enum Cmd {
     /// Chapter 2: per-slide final displacement against mocap, per direction, with the
     /// Lilliefors test on both distributions and the paired t-test (Table 2.1).
     Slides(SlidesFlags),
+    /// A segmentation against the true segments: start and end errors of every labelled
+    /// segment (slide, task), in samples of the truth.
+    Segments(SegmentsFlags),
     /// Figures (SVG, or PNG when the output name ends in .png).
     #[command(subcommand)]
     Plot(PlotCmd),
+}
+
+#[derive(Args)]
+struct SegmentsFlags {
+    /// The truth stream of each input (`imu-sim`'s truth.ndjson), once per input, in order.
+    #[arg(long, value_name = "FILE", required = true)]
+    truth: Vec<PathBuf>,
+    /// Label field of the inputs.
+    #[arg(long, default_value = "movement")]
+    field: String,
+    /// Label field of the truth.
+    #[arg(long, default_value = "task")]
+    truth_field: String,
+    /// Name of each input in the table (default: the file name).
+    #[arg(long, allow_hyphen_values = true)]
+    name: Vec<String>,
+    /// The inputs are on the IMU clock: vicon-align's report (delay_s, drift_ppm) of each
+    /// input, once per input; errors are then counted in the input's own samples.
+    #[arg(long, value_name = "FILE")]
+    clock: Vec<PathBuf>,
+    /// Output: one NDJSON summary per input (with every segment) or a Markdown table.
+    #[arg(long, value_enum, default_value = "ndjson")]
+    format: FormatArg,
+    /// Segmented streams, one per truth.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+}
+
+fn segments(s: SegmentsFlags) -> imutraj::error::Result<()> {
+    use imutraj::score::segments::{SegmentOptions, compare, markdown};
+    if s.truth.len() != s.inputs.len() {
+        return Err(imutraj::error::Error::usage(format!(
+            "{} inputs but {} --truth files: give one truth per input",
+            s.inputs.len(),
+            s.truth.len()
+        )));
+    }
+    if !s.clock.is_empty() && s.clock.len() != s.inputs.len() {
+        return Err(imutraj::error::Error::usage("give one --clock per input, or none"));
+    }
+    let mut out = Vec::new();
+    for (i, (input, truth)) in s.inputs.iter().zip(&s.truth).enumerate() {
+        let opt = SegmentOptions {
+            truth: truth.clone(),
+            field: s.field.clone(),
+            truth_field: s.truth_field.clone(),
+            clock: s.clock.get(i).cloned(),
+        };
+        let name = s.name.get(i).cloned().unwrap_or_else(|| input.display().to_string());
+        out.push((name, compare(Some(input), &opt)?));
+    }
+    let mut w = imutraj::cli::stdout_writer();
+    match s.format {
+        FormatArg::Table => {
+            use std::io::Write;
+            let text = markdown(&out);
+            w.flush()?;
+            std::io::stdout()
+                .write_all(text.as_bytes())
+                .map_err(|e| imutraj::error::Error::io("<stdout>", &e))?;
+        }
+        FormatArg::Ndjson => {
+            for (_, r) in &out {
+                w.write_value(r)?;
+            }
+            w.flush()?;
+        }
+    }
+    Ok(())
 }
 
 #[derive(Subcommand)]
@@ -339,6 +411,7 @@ fn main() -> ExitCode {
             },
             format(s.format),
         ),
+        Some(Cmd::Segments(s)) => segments(s),
         Some(Cmd::Plot(p)) => plot(p),
         None => {
             let f = cli.score;

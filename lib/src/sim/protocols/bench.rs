@@ -4,8 +4,10 @@
 //! movement about the rail (sliding) axis for time alignment, 60 s static, then 30 slides
 //! of ≈15 cm pulled by a 300 g counterweight — constant acceleration
 //! `a = (m_w·g − μ·m_c·g)/(m_w + m_c)` with a 1.0 kg cart and μ = 0.02 — each ending in a
-//! collision with the end stop (a damped oscillation of 12–18 Hz, ζ 0.10–0.20), 10 s
-//! static, a manual minimum-jerk return of the cart (2–3 s) and 4 s static.
+//! collision with the end stop (a damped oscillation of 12–18 Hz, ζ 0.10–0.20 per run, ±0.5 %
+//! per slide), 10 s
+//! static, a manual minimum-jerk return of the cart (2–3 s) and 4 s static; then a second
+//! waving movement and 10 s static.
 //! Four runs differ in the sensor axis along the rail: +x, −x, +y, −y.
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
@@ -26,6 +28,9 @@ pub const RUNS: [(&str, Vector3<f64>); 4] = [
 ];
 
 pub const SLIDES: u32 = 30;
+
+/// ln(100): a slide ends when its collision envelope has decayed to 1 %.
+pub const SETTLE_LN: f64 = 4.605_170_185_988_091;
 
 pub fn build(seed: u64, noise: Noise, run: usize, slides: u32) -> (Timeline, Value) {
     // The rail is the same in every run of a seed; the mounting and the slides differ.
@@ -67,23 +72,32 @@ pub fn build(seed: u64, noise: Noise, run: usize, slides: u32) -> (Timeline, Val
     b.hold(60.0, none);
     let (m_w, m_c, mu) = (0.3, 1.0, 0.02);
     let a_nom = (m_w * G - mu * m_c * G) / (m_w + m_c);
+    // The end stop is one mechanical system: its frequency and damping belong to the run
+    // (drawn once), each collision varies them only by ±0.5 % (rubber temperature, where the
+    // cart hits). That is what lets one template describe every slide of a run.
+    let wn_run = 2.0 * std::f64::consts::PI * unif(&mut r, 12.0, 18.0);
+    let zeta_run = unif(&mut r, 0.10, 0.20);
     let mut slide_meta = Vec::new();
     for k in 1..=slides {
         let frame = b.start_task(k);
         let accel = a_nom * (1.0 + 0.02 * gauss(&mut r));
         let dist = 0.15 + 0.003 * gauss(&mut r);
         let t_acc = (2.0 * dist / accel).sqrt();
-        let wn = 2.0 * std::f64::consts::PI * unif(&mut r, 12.0, 18.0);
-        let zeta = unif(&mut r, 0.10, 0.20);
-        // Ring down until the oscillation's envelope is below 1e-12 of its amplitude (the
-        // velocity left when the next hold starts is then < 1e-12 m/s).
+        let wn = wn_run * (1.0 + 0.005 * gauss(&mut r));
+        let zeta = zeta_run * (1.0 + 0.005 * gauss(&mut r));
+        // The motion rings down until the envelope is below 1e-12 of its amplitude (the
+        // velocity left when the next hold starts is then < 1e-12 m/s), but the slide, as
+        // labelled, ends when the envelope e^{−ζω_n s} has fallen to 1 % (ln 100 / ζω_n
+        // after the impact): the cart is then still within 0.1 mm of the end stop and every
+        // later motion is below what an accelerometer or a marker resolves.
         let ring = 27.7 / (zeta * wn);
+        let settle = SETTLE_LN / (zeta * wn);
         let m = b.next_movement();
         let p_start = b.p;
-        let span = b.push(
+        let span = b.push_labelled(
             t_acc + ring,
+            t_acc + settle,
             vec![(u, Fun::Slide { accel, t_acc, wn, zeta })],
-            None,
             Labels { task: Some(k), phase: Some(1), moving: true, movement: Some(m), pose: None },
         );
         let disp = (b.p - p_start).dot(&u);
@@ -91,7 +105,8 @@ pub fn build(seed: u64, noise: Noise, run: usize, slides: u32) -> (Timeline, Val
             "slide": k,
             "start": span[0],
             "impact": span[0] + t_acc,
-            "end": span[1],
+            "end": span[0] + t_acc + settle,
+            "ring_down_end": span[1],
             "displacement_m": disp,
             "accel_m_s2": accel,
             "impact_speed_m_s": accel * t_acc,
@@ -111,6 +126,20 @@ pub fn build(seed: u64, noise: Noise, run: usize, slides: u32) -> (Timeline, Val
         );
         b.hold(if k == slides { 10.0 } else { 4.0 }, none);
     }
+    // A closing wave, so vicon-align can estimate the clock drift from a second window at
+    // the end (the slides themselves do not rotate the sensor).
+    let m = b.next_movement();
+    let wave_end = b.push(
+        5.0 / freq,
+        Vec::new(),
+        Some(Turn {
+            axis: Unit::new_normalize(b.q.inverse() * u),
+            angle: unif(&mut r, 15.0, 25.0) * DEG,
+            fun: Fun::Wave { freq_hz: freq },
+        }),
+        Labels { moving: true, movement: Some(m), ..none },
+    );
+    b.hold(10.0, none);
     let meta = json!({
         "bench": {
             "run": RUNS[run.min(3)].0,
@@ -118,8 +147,9 @@ pub fn build(seed: u64, noise: Noise, run: usize, slides: u32) -> (Timeline, Val
             "rail_direction_lab": [u[0], u[1], u[2]],
             "counterweight_kg": m_w, "cart_kg": m_c, "friction_mu": mu,
             "alignment_wave": wave,
+            "alignment_wave_end": wave_end,
             "slides": slide_meta,
-            "note": "task = slide number and phase = 1 during a slide (acceleration, impact, ring-down); displacement along rail_direction_lab",
+            "note": "task = slide number and phase = 1 during a slide (acceleration, impact, ring-down to 1 % of the collision amplitude at `end`; the ring-down goes on, unlabelled, until `ring_down_end`); displacement along rail_direction_lab",
         },
         "tasks": [],
     });
