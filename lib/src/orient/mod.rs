@@ -59,6 +59,9 @@ pub struct Options {
     pub static_max: f64,
     /// A time step longer than this is a gap (as `gap: true`), s.
     pub max_dt: f64,
+    /// Integrate through samples flagged `sat: true` (by default a saturated sample stops
+    /// the filter as a gap does, and is never part of a static period).
+    pub allow_saturated: bool,
     pub report: Option<PathBuf>,
 }
 
@@ -74,6 +77,7 @@ impl Default for Options {
             static_gyr: 0.1,
             static_max: 2.0,
             max_dt: 0.25,
+            allow_saturated: false,
             report: None,
         }
     }
@@ -105,6 +109,8 @@ struct Sample {
     gyr: Vector3<f64>,
     mag: Option<Vector3<f64>>,
     gap: bool,
+    /// `sat: true`: an accelerometer or gyroscope axis at full scale.
+    sat: bool,
     /// `None`: no `ref_pos` field; `Some(None)`: present but null.
     ref_pos: Option<Option<Vector3<f64>>>,
     ref_q: Option<UnitQuaternion<f64>>,
@@ -123,19 +129,20 @@ fn parse(rec: &Record, opt: &Options) -> std::result::Result<Sample, String> {
     let want_mag = opt.marg || (opt.use_mag && gyr.norm() < opt.static_gyr);
     let mag = if want_mag { rec.vec3_opt(schema::MAG)?.map(rot::v3) } else { None };
     let gap = rec.get::<bool>(schema::GAP)?.unwrap_or(false);
+    let sat = rec.get::<bool>(schema::SAT)?.unwrap_or(false);
     let (ref_pos, ref_q) = if rec.has(schema::REF_POS) {
         (Some(rec.vec3_opt(schema::REF_POS)?.map(rot::v3)), rec.quat_opt(schema::REF_Q)?.map(rot::quat))
     } else {
         (None, None)
     };
-    Ok(Sample { t, acc, gyr, mag, gap, ref_pos, ref_q })
+    Ok(Sample { t, acc, gyr, mag, gap, sat, ref_pos, ref_q })
 }
 
 /// One static sample: t, acc, gyr, mag.
 type StaticSample = (f64, Vector3<f64>, Vector3<f64>, Option<Vector3<f64>>);
 
 /// The static period before a task: the most recent run of consecutive static samples
-/// (‖gyr‖ below the threshold, no gap), at most its last `static_max` seconds, provided it
+/// (‖gyr‖ below the threshold, not saturated, no gap), at most its last `static_max` seconds, provided it
 /// ended no more than `static_max` seconds before the task: DynAMoS places a task's onset
 /// where Ω crosses its threshold, a little after the wrist starts moving, so the samples
 /// just before the task are often already above `static_gyr`.
@@ -160,14 +167,14 @@ impl StaticRun {
         self.v.clear();
         self.last.clear();
     }
-    /// Add a sample; a moving one or a gap before it ends the run. `slide` drops the
+    /// Add a sample; a moving or saturated one, or a gap before it, ends the run. `slide` drops the
     /// oldest samples beyond `max` seconds (before a task); otherwise the run stops
     /// growing (the leading run of a stream without tasks) and `false` is returned.
     fn push(&mut self, s: &Sample, opt: &Options, slide: bool) -> bool {
         if s.gap {
             self.clear();
         }
-        if s.gyr.norm() >= opt.static_gyr {
+        if (s.sat && !opt.allow_saturated) || s.gyr.norm() >= opt.static_gyr {
             if !self.v.is_empty() {
                 std::mem::swap(&mut self.v, &mut self.last);
                 self.v.clear();
@@ -250,6 +257,9 @@ pub struct TaskReport {
     pub ref_origin_t: Option<f64>,
     pub steps_without_acc: usize,
     pub steps_zero_gradient: usize,
+    /// Samples flagged `sat: true` from the task's start to the next task's start (counted
+    /// also with `--allow-saturated`).
+    pub saturated_samples: usize,
     /// Why the task's fields are (partly) null, or `null`.
     pub skipped: Option<String>,
     pub warnings: Vec<String>,
@@ -264,6 +274,8 @@ pub struct Report {
     pub g: f64,
     pub gyro_bias: bool,
     pub static_gyr: f64,
+    /// `--allow-saturated`: saturated samples were integrated like any other.
+    pub allow_saturated: bool,
     pub records: usize,
     /// Records before the first task (their fields are null).
     pub records_before_first_task: usize,
@@ -385,6 +397,7 @@ impl<W: std::io::Write> Run<'_, W> {
             ref_origin_t: None,
             steps_without_acc: 0,
             steps_zero_gradient: 0,
+            saturated_samples: 0,
             skipped: None,
             warnings,
         };
@@ -464,27 +477,45 @@ impl<W: std::io::Write> Run<'_, W> {
         }
         let dt = s.t - seg.t_prev;
         seg.t_prev = s.t;
-        if !first && !seg.broken && (s.gap || dt > opt.max_dt * (1.0 + 1e-9)) {
+        seg.rep.saturated_samples += usize::from(s.sat);
+        let gap = !first && (s.gap || dt > opt.max_dt * (1.0 + 1e-9));
+        let sat = s.sat && !opt.allow_saturated;
+        if !seg.broken && (gap || sat) {
             seg.broken = true;
             seg.broken_in_window = seg.in_window;
-            let why = if s.gap {
-                format!("gap in the IMU clock at t = {} s (line {})", s.t, rec.line_no)
-            } else {
-                format!(
-                    "time step of {dt:.4} s > --max-dt {} s at t = {} s (line {})",
-                    opt.max_dt, s.t, rec.line_no
-                )
-            };
             let what = if seg.in_window && opt.gravity == Gravity::Mean {
                 "q is null from there to the next task and acc_free for the whole task"
             } else {
                 "q and acc_free are null from there to the next task"
             };
             let task = seg.label.map_or("the stream".to_owned(), |k| format!("task {k}"));
-            eprintln!(
-                "orient: {}:{}: {task} not integrated across a gap: {why}; {what}",
-                self.input, rec.line_no
-            );
+            let why = if gap {
+                let why = if s.gap {
+                    format!("gap in the IMU clock at t = {} s (line {})", s.t, rec.line_no)
+                } else {
+                    format!(
+                        "time step of {dt:.4} s > --max-dt {} s at t = {} s (line {})",
+                        opt.max_dt, s.t, rec.line_no
+                    )
+                };
+                eprintln!(
+                    "orient: {}:{}: {task} not integrated across a gap: {why}; {what}",
+                    self.input, rec.line_no
+                );
+                why
+            } else {
+                // A clipped gyroscope loses the rotation beyond full scale (the heading and
+                // tilt stay wrong after it); a clipped accelerometer pulls Madgwick's
+                // correction towards a wrong gravity and biases the task's mean: see
+                // docs/orient.md, "Saturation".
+                let why = format!(
+                    "saturated sample at t = {} s (line {}): the sensor was at its full-scale range, \
+                     so the attitude and acc_free are wrong from there (--allow-saturated integrates through it)",
+                    s.t, rec.line_no
+                );
+                eprintln!("orient: {}:{}: {task} skipped: {why}; {what}", self.input, rec.line_no);
+                why
+            };
             seg.rep.skipped = Some(format!("{why}: {what}"));
         }
         let (q, acc_t) = if seg.broken {
@@ -586,6 +617,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             g: opt.g,
             gyro_bias: opt.gyro_bias,
             static_gyr: opt.static_gyr,
+            allow_saturated: opt.allow_saturated,
             records: 0,
             records_before_first_task: 0,
             tasks: Vec::new(),

@@ -142,6 +142,45 @@ fn a_gap_stops_the_filter_until_the_next_task() {
 }
 
 #[test]
+fn a_saturated_sample_stops_the_filter_like_a_gap() {
+    let m = synth::motion();
+    let clean = m.ndjson(true, 9.81);
+    let mut lines: Vec<String> = clean.lines().map(str::to_owned).collect();
+    // `sat: false` everywhere (what imu-calibrate --full-scale-* writes) changes nothing.
+    let falses: Vec<String> = lines.iter().map(|l| l.replace("\"t\":", "\"sat\":false,\"t\":")).collect();
+    let (a, ra) = run_orient(&clean, &exact()).unwrap();
+    let (b, rb) = run_orient(&falses.join("\n"), &exact()).unwrap();
+    assert!(a.iter().zip(&b).all(|(x, y)| x["q"] == y["q"] && x["acc_free"] == y["acc_free"]));
+    assert!(ra.skipped_tasks.is_empty() && rb.skipped_tasks.is_empty());
+    lines[150] = lines[150].replace("\"t\":", "\"sat\":true,\"t\":");
+    let input = lines.join("\n");
+    for gravity in [Gravity::Model, Gravity::Mean] {
+        let (recs, rep) = run_orient(&input, &Options { gravity, ..exact() }).unwrap();
+        assert_eq!(rep.skipped_tasks, vec![Some(1)]);
+        let why = rep.tasks[0].skipped.as_deref().unwrap();
+        assert!(why.starts_with("saturated sample at t = 1.5 s (line 151)"), "{why}");
+        assert_eq!(rep.tasks[0].saturated_samples, 1);
+        assert!(recs[149]["q"].is_array() && recs[150]["q"].is_null() && recs[N - 1]["q"].is_null());
+        assert_eq!(recs[149]["acc_free"].is_null(), gravity == Gravity::Mean);
+        assert!(recs[150]["acc_free"].is_null());
+        assert_eq!(recs.len(), N);
+    }
+    // --allow-saturated: the old behaviour, the same output as without the flag, counted.
+    let (recs, rep) = run_orient(&input, &Options { allow_saturated: true, ..exact() }).unwrap();
+    assert!(rep.skipped_tasks.is_empty() && rep.allow_saturated);
+    assert_eq!(rep.tasks[0].saturated_samples, 1);
+    assert!(recs.iter().zip(&a).all(|(x, y)| x["q"] == y["q"] && x["acc_free"] == y["acc_free"]));
+    // A saturated sample in the static period before the task is not static: the period
+    // ends there (here at sample 50 of 0..99, so 49 samples remain: 51..99).
+    let mut lines: Vec<String> = clean.lines().map(str::to_owned).collect();
+    lines[50] = lines[50].replace("\"t\":", "\"sat\":true,\"t\":");
+    let (_, rep) = run_orient(&lines.join("\n"), &exact()).unwrap();
+    let (_, r0) = run_orient(&clean, &exact()).unwrap();
+    assert_eq!(rep.tasks[0].static_samples, 49, "{} without sat", r0.tasks[0].static_samples);
+    assert!(rep.skipped_tasks.is_empty());
+}
+
+#[test]
 fn bad_inputs_are_errors_not_panics() {
     let e = run_orient("{\"t\":0,\"acc\":[0,0,0],\"gyr\":[0,0,0]}\n", &exact()).unwrap_err();
     assert_eq!(e.to_string(), "in:1: the accelerometer is zero at the task's start: no initial attitude");

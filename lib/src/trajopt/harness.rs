@@ -568,4 +568,55 @@ mod tests {
         let err = pos.iter().zip(&z).map(|(p, q)| (p[0] - q[0]).abs()).fold(0.0, f64::max);
         assert!(err > 5e-3, "{err}");
     }
+    /// The skip logic of `trajopt run` (`task_data`): the earliest cause (gap in `t`, a
+    /// saturated sample) names its line, before the consequences (null fields).
+    #[test]
+    fn task_data_skips_saturated_and_gapped_tasks_at_their_line() {
+        use super::super::{Skip, task_data};
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let s = synth_subject(&mut rng, 1);
+        let (t, pos, lab) = synth_task(&mut rng, &s, Shape::Model, 100.0, 1.0);
+        let recs = |sat_at: Option<usize>, gap_at: Option<usize>, null_at: Option<usize>| -> Vec<Record> {
+            (0..t.len())
+                .map(|i| {
+                    let mut r = Record::new();
+                    let dt = if gap_at.is_some_and(|g| i >= g) { 0.5 } else { 0.0 };
+                    r.set(schema::T, &(t[i] + dt));
+                    r.set(schema::TASK, &1);
+                    r.set(schema::PHASE, &lab[i]);
+                    r.set(schema::SAT, &(sat_at == Some(i)));
+                    if null_at.is_some_and(|n| i >= n) {
+                        r.set_raw(schema::POS_ZUPT, "null");
+                    } else {
+                        r.set(schema::POS_ZUPT, &pos[i]);
+                    }
+                    r.line_no = 10 + i;
+                    r
+                })
+                .collect()
+        };
+        let run = |v: &[Record], allow: bool| task_data("in", v, schema::POS_ZUPT, 0.5, allow).unwrap();
+        assert!(run(&recs(None, None, None), false).is_ok());
+        let Err(Skip { line, why }) = run(&recs(Some(200), None, Some(0)), false) else { panic!() };
+        assert_eq!(line, 210, "{why}");
+        assert!(why.starts_with("saturated sample at line 210"), "{why}");
+        assert!(run(&recs(Some(200), None, None), true).is_ok());
+        // The earlier of a gap and a saturated sample.
+        let Err(Skip { line, why }) = run(&recs(Some(200), Some(100), None), false) else { panic!() };
+        assert_eq!(line, 110);
+        assert!(why.starts_with("gap in t at line 110"), "{why}");
+        let Err(Skip { line, .. }) = run(&recs(Some(50), Some(100), None), false) else { panic!() };
+        assert_eq!(line, 60);
+        // Without a cause, the first null field; a task whose phases are wrong, its first line.
+        let Err(Skip { line, why }) = run(&recs(None, None, Some(30)), false) else { panic!() };
+        assert_eq!((line, why.as_str()), (40, "`pos_zupt` is null at line 40"));
+        let mut v = recs(None, None, None);
+        for r in v.iter_mut() {
+            if r.get::<i64>(schema::PHASE).unwrap() == Some(3) {
+                r.set(schema::PHASE, &0);
+            }
+        }
+        let Err(Skip { line, why }) = run(&v, false) else { panic!() };
+        assert_eq!(line, 10, "{why}");
+    }
 }

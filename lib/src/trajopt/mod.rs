@@ -92,6 +92,8 @@ pub struct Config {
     /// mean square of the ZUPT's closure and bottle-return mismatches on that axis. `None`:
     /// fixed weights.
     pub drift_scale: Option<f64>,
+    /// Solve tasks with samples flagged `sat: true` (by default they are skipped).
+    pub allow_saturated: bool,
 }
 
 impl Default for Config {
@@ -108,6 +110,7 @@ impl Default for Config {
             max_task_samples: 2_000_000,
             max_step_dev: 0.5,
             drift_scale: Some(DEFAULT_DRIFT_SCALE),
+            allow_saturated: false,
         }
     }
 }
@@ -183,19 +186,32 @@ pub fn for_each_task(
     Ok(())
 }
 
-/// Extract times, phases and one 3-vector field of a task. `Ok(Err(reason))` when the task
-/// must be skipped; `Err` when the stream is malformed.
+/// Why a task is skipped, and the line of the sample that shows it (the task's first line
+/// when the cause is the task as a whole, e.g. its phases).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skip {
+    pub line: usize,
+    pub why: String,
+}
+
+/// Extract times, phases and one 3-vector field of a task. `Ok(Err(skip))` when the task
+/// must be skipped; `Err` when the stream is malformed. The causes come first (the earliest
+/// of a gap in `t` and, unless `allow_saturated`, a sample flagged `sat: true`), then a null
+/// field (what an upstream tool wrote for a task it skipped), then the phases.
 pub fn task_data(
     name: &str,
     recs: &[Record],
     field: &str,
     max_step_dev: f64,
-) -> Result<std::result::Result<TaskData, String>> {
+    allow_saturated: bool,
+) -> Result<std::result::Result<TaskData, Skip>> {
     let n = recs.len();
+    let first_line = recs.first().map_or(0, |r| r.line_no);
     let mut t = Vec::with_capacity(n);
     let mut labels = Vec::with_capacity(n);
     let mut est: [Vec<f64>; 3] = Default::default();
-    let mut missing: Option<String> = None;
+    let mut missing: Option<Skip> = None;
+    let mut saturated: Option<Skip> = None;
     for rec in recs {
         let at = |m: String| Error::data_at(name, rec.line_no, m);
         t.push(rec.f64(schema::T).map_err(at)?);
@@ -203,9 +219,21 @@ pub fn task_data(
             Some(p) if (0..=4).contains(&p) => labels.push(p as u8),
             Some(p) => return Err(at(format!("field `phase` is {p}, expected 0..4 inside a task"))),
             None => {
-                missing.get_or_insert_with(|| format!("`phase` is null at line {}", rec.line_no));
+                missing.get_or_insert_with(|| Skip {
+                    line: rec.line_no,
+                    why: format!("`phase` is null at line {}", rec.line_no),
+                });
                 labels.push(0);
             }
+        }
+        if !allow_saturated && saturated.is_none() && rec.get::<bool>(schema::SAT).map_err(at)? == Some(true) {
+            saturated = Some(Skip {
+                line: rec.line_no,
+                why: format!(
+                    "saturated sample at line {} (the sensor was at its full-scale range; --allow-saturated solves it anyway)",
+                    rec.line_no
+                ),
+            });
         }
         if !rec.has(field) {
             return Err(at(format!("missing field `{field}`")));
@@ -217,32 +245,39 @@ pub fn task_data(
                 }
             }
             None => {
-                missing.get_or_insert_with(|| format!("`{field}` is null at line {}", rec.line_no));
+                missing.get_or_insert_with(|| Skip {
+                    line: rec.line_no,
+                    why: format!("`{field}` is null at line {}", rec.line_no),
+                });
                 for e in est.iter_mut() {
                     e.push(0.0);
                 }
             }
         }
     }
-    if let Some(m) = missing {
-        return Ok(Err(m));
+    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let gap = t.windows(2).enumerate().find(|(_, w)| ((w[1] - w[0]) - h).abs() > max_step_dev * h).map(
+        |(i, w)| Skip {
+            line: recs[i + 1].line_no,
+            why: format!(
+                "gap in t at line {}: step {:.4} s against the task's mean {:.4} s",
+                recs[i + 1].line_no,
+                w[1] - w[0],
+                h
+            ),
+        },
+    );
+    let cause = match (gap, saturated) {
+        (Some(g), Some(s)) => Some(if s.line < g.line { s } else { g }),
+        (g, s) => g.or(s),
+    };
+    if let Some(skip) = cause.or(missing) {
+        return Ok(Err(skip));
     }
     let phases = match Phases::find(&labels) {
         Ok(p) => p,
-        Err(m) => return Ok(Err(m)),
+        Err(why) => return Ok(Err(Skip { line: first_line, why })),
     };
-    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
-    for (i, w) in t.windows(2).enumerate() {
-        let d = w[1] - w[0];
-        if (d - h).abs() > max_step_dev * h {
-            return Ok(Err(format!(
-                "gap in t at line {}: step {:.4} s against the task's mean {:.4} s",
-                recs[i + 1].line_no,
-                d,
-                h
-            )));
-        }
-    }
     Ok(Ok(TaskData { t, phases, h, est }))
 }
 
@@ -334,9 +369,9 @@ pub fn run(input: Option<&Path>, subject_path: &Path, cfg: &Config, report: Opti
                 cost_opt: None,
                 lbfgs_iters: None,
             };
-            match task_data(name, recs, &cfg.zupt_field, cfg.max_step_dev)? {
-                Err(why) => {
-                    let _ = writeln!(stderr.lock(), "trajopt: {name}:{first_line}: task {k} skipped: {why}");
+            match task_data(name, recs, &cfg.zupt_field, cfg.max_step_dev, cfg.allow_saturated)? {
+                Err(Skip { line, why }) => {
+                    let _ = writeln!(stderr.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");
                     for rec in recs.iter_mut() {
                         rec.set_raw(schema::POS_MJ, "null");
                         rec.set_raw(schema::POS_OPT, "null");
@@ -383,11 +418,10 @@ pub fn costs_mode(input: Option<&Path>, a: &str, b: &str, subject: Option<&Path>
         input,
         Config::default().max_task_samples,
         |name, k, recs| {
-            let first_line = recs.first().map_or(0, |r| r.line_no);
-            let (da, db) = match (task_data(name, recs, a, 0.5)?, task_data(name, recs, b, 0.5)?) {
+            let (da, db) = match (task_data(name, recs, a, 0.5, true)?, task_data(name, recs, b, 0.5, true)?) {
                 (Ok(x), Ok(y)) => (x, y),
-                (Err(why), _) | (_, Err(why)) => {
-                    let _ = writeln!(err.lock(), "trajopt: {name}:{first_line}: task {k} skipped: {why}");
+                (Err(Skip { line, why }), _) | (_, Err(Skip { line, why })) => {
+                    let _ = writeln!(err.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");
                     return Ok(());
                 }
             };

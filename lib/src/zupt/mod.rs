@@ -39,6 +39,8 @@ pub struct Options {
     pub linear: bool,
     /// A time step longer than this is a gap (as `gap: true`), s.
     pub max_dt: f64,
+    /// Integrate through samples flagged `sat: true` (by default their task is skipped).
+    pub allow_saturated: bool,
     pub report: Option<PathBuf>,
 }
 
@@ -58,6 +60,7 @@ impl Default for Options {
             },
             linear: false,
             max_dt: 0.25,
+            allow_saturated: false,
             report: None,
         }
     }
@@ -103,6 +106,8 @@ pub struct TaskReport {
     /// Position at the task's last sample, m, task frame.
     pub pos_ddi_end: Option<[f64; 3]>,
     pub pos_zupt_end: Option<[f64; 3]>,
+    /// Samples of the task flagged `sat: true` (counted also with `--allow-saturated`).
+    pub saturated_samples: usize,
     /// Why the task was not integrated (its fields are null), or null.
     pub skipped: Option<String>,
 }
@@ -112,6 +117,8 @@ pub struct Report {
     pub tool: &'static str,
     pub zero_velocity: &'static str,
     pub linear_drift_removal: bool,
+    /// `--allow-saturated`: saturated samples were integrated like any other.
+    pub allow_saturated: bool,
     pub records: usize,
     /// Records outside tasks (their fields are null).
     pub records_outside_tasks: usize,
@@ -149,8 +156,52 @@ struct Item {
 struct Task {
     label: Option<i64>,
     items: Vec<Item>,
-    /// First reason not to integrate (gap, null acc_free).
-    refuse: Option<String>,
+    /// First cause not to integrate (a gap or a saturated sample): line and why.
+    refuse: Option<(usize, String)>,
+    /// First null `acc_free` (line, why): a consequence, reported only when no cause is
+    /// found (orient nulls a whole task whose later sample is saturated or after a gap).
+    null_acc: Option<(usize, String)>,
+    saturated: usize,
+}
+
+impl Task {
+    fn new(label: Option<i64>) -> Task {
+        Task { label, items: Vec::new(), refuse: None, null_acc: None, saturated: 0 }
+    }
+
+    /// Whether the sample at `line` stops the integration of the task (docs/zupt.md,
+    /// "Gaps, saturation and nulls"); the first cause is kept.
+    #[allow(clippy::too_many_arguments)]
+    fn check(&mut self, opt: &Options, line: usize, t: f64, dt: Option<f64>, gap: bool, sat: bool, null: bool) {
+        self.saturated += usize::from(sat);
+        let first = self.items.is_empty();
+        if self.refuse.is_none() {
+            if !first && gap {
+                self.refuse =
+                    Some((line, format!("gap in the IMU clock at t = {t} s (line {line}): not integrated across it")));
+            } else if let Some(dt) = dt.filter(|&d| !first && d > opt.max_dt * (1.0 + 1e-9)) {
+                self.refuse = Some((
+                    line,
+                    format!(
+                        "time step of {dt:.4} s > --max-dt {} s at t = {t} s (line {line}): not integrated across it",
+                        opt.max_dt
+                    ),
+                ));
+            } else if sat && !opt.allow_saturated {
+                self.refuse = Some((
+                    line,
+                    format!(
+                        "saturated sample at t = {t} s (line {line}): the sensor was at its full-scale range, \
+                         its acceleration is clipped (--allow-saturated integrates through it)"
+                    ),
+                ));
+            }
+        }
+        if self.null_acc.is_none() && null {
+            self.null_acc =
+                Some((line, format!("acc_free is null at t = {t} s (line {line}): orient could not compute it")));
+        }
+    }
 }
 
 struct Run<'a, W: std::io::Write> {
@@ -165,7 +216,7 @@ struct Run<'a, W: std::io::Write> {
 
 impl<W: std::io::Write> Run<'_, W> {
     fn flush_task(&mut self, task: Task) -> Result<()> {
-        let Task { label, mut items, refuse } = task;
+        let Task { label, mut items, refuse, null_acc, saturated } = task;
         let Some(first) = items.first() else { return Ok(()) };
         let mut rep = TaskReport {
             task: label,
@@ -184,11 +235,12 @@ impl<W: std::io::Write> Run<'_, W> {
             open_intervals: 0,
             pos_ddi_end: None,
             pos_zupt_end: None,
+            saturated_samples: saturated,
             skipped: None,
         };
-        if let Some(why) = refuse {
+        if let Some((line, why)) = refuse.or(null_acc) {
             let name = label.map_or("the stream (one task)".to_owned(), |k| format!("task {k}"));
-            eprintln!("zupt: {}:{}: {name} skipped: {why}", self.input, rep.first_line);
+            eprintln!("zupt: {}:{line}: {name} skipped: {why}", self.input);
             rep.skipped = Some(why);
             for it in &mut items {
                 null_fields(&mut it.rec);
@@ -258,6 +310,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             tool: "zupt",
             zero_velocity: "phase",
             linear_drift_removal: opt.linear,
+            allow_saturated: opt.allow_saturated,
             records: 0,
             records_outside_tasks: 0,
             tasks: Vec::new(),
@@ -309,7 +362,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
                     }
                     run.seen.push(k);
                 }
-                cur = Some(Task { label: l, items: Vec::new(), refuse: None });
+                cur = Some(Task::new(l));
             }
         }
         // Checked on every record, inside tasks or not: a stream that never went through
@@ -327,23 +380,8 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             continue;
         };
         let gap = rec.get::<bool>(schema::GAP).map_err(at)?.unwrap_or(false);
-        let first = task.items.is_empty();
-        if task.refuse.is_none() && !first {
-            if gap {
-                task.refuse = Some(format!(
-                    "gap in the IMU clock at t = {t} s (line {line}): not integrated across it"
-                ));
-            } else if let Some(dt) = dt.filter(|&d| d > opt.max_dt * (1.0 + 1e-9)) {
-                task.refuse = Some(format!(
-                    "time step of {dt:.4} s > --max-dt {} s at t = {t} s (line {line}): not integrated across it",
-                    opt.max_dt
-                ));
-            }
-        }
-        if task.refuse.is_none() && acc_free.is_none() {
-            task.refuse =
-                Some(format!("acc_free is null at t = {t} s (line {line}): orient could not compute it"));
-        }
+        let sat = rec.get::<bool>(schema::SAT).map_err(at)?.unwrap_or(false);
+        task.check(opt, line, t, dt, gap, sat, acc_free.is_none());
         let (zero, acc, gyr) = if run.use_detector {
             (false, rec.vec3(schema::ACC).map_err(at)?, rec.vec3(schema::GYR).map_err(at)?)
         } else {

@@ -104,6 +104,43 @@ fn a_task_with_a_gap_is_skipped_with_its_reason() {
 }
 
 #[test]
+fn a_task_with_a_saturated_sample_is_skipped_with_its_line() {
+    let input = oriented(9.81, true);
+    let mut lines: Vec<String> = input.lines().map(str::to_owned).collect();
+    lines[150] = lines[150].replace("\"t\":", "\"sat\":true,\"t\":");
+    let (recs, rep) = run_zupt(&lines.join("\n"), &Options::default()).unwrap();
+    assert_eq!(rep.skipped_tasks, vec![Some(1)]);
+    let why = rep.tasks[0].skipped.as_deref().unwrap();
+    assert!(why.starts_with("saturated sample at t = 1.5 s (line 151)"), "{why}");
+    assert_eq!(rep.tasks[0].saturated_samples, 1);
+    assert!((100..=300).all(|i| recs[i]["pos_zupt"].is_null() && recs[i]["vel_ddi"].is_null()));
+    assert_eq!(recs.len(), N);
+    // What orient writes for that task (acc_free null from the task's start): the
+    // saturation is still the reason given, not the null it caused.
+    let nulled: Vec<String> = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            if (100..=300).contains(&i) {
+                let v: Value = serde_json::from_str(l).unwrap();
+                l.replace(&format!("\"acc_free\":{}", v["acc_free"]), "\"acc_free\":null")
+            } else {
+                l.clone()
+            }
+        })
+        .collect();
+    let (_, rep) = run_zupt(&nulled.join("\n"), &Options::default()).unwrap();
+    let why = rep.tasks[0].skipped.as_deref().unwrap();
+    assert!(why.starts_with("saturated sample at t = 1.5 s (line 151)"), "{why}");
+    // --allow-saturated integrates through it: the same numbers as the clean input.
+    let opt = Options { allow_saturated: true, ..Options::default() };
+    let (recs, rep) = run_zupt(&lines.join("\n"), &opt).unwrap();
+    let (clean, _) = run_zupt(&input, &opt).unwrap();
+    assert!(rep.skipped_tasks.is_empty() && rep.tasks[0].saturated_samples == 1);
+    assert!(recs.iter().zip(&clean).all(|(a, b)| a["pos_zupt"] == b["pos_zupt"]));
+}
+
+#[test]
 fn detector_finds_the_rest_when_there_is_no_segmentation() {
     // No task/phase labels: one task; MAG detector with a tight threshold on exact data.
     let input = oriented(9.81, false);

@@ -48,6 +48,10 @@ struct Args {
     /// A time step longer than this counts as a gap (like `gap: true`), s.
     #[arg(long, default_value_t = 0.25)]
     max_dt: f64,
+    /// Integrate through samples flagged `sat: true` (sensor at full scale). By default a
+    /// saturated sample stops the filter like a gap: the task is skipped and named.
+    #[arg(long)]
+    allow_saturated: bool,
     /// Write a JSON report (per-task initial attitude, bias, skipped tasks) to this file.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -74,6 +78,7 @@ fn main() -> ExitCode {
         static_gyr: a.static_gyr,
         static_max: a.static_max,
         max_dt: a.max_dt,
+        allow_saturated: a.allow_saturated,
         report: a.report,
     };
     imutraj::cli::run("orient", || imutraj::orient::run(a.input.as_deref(), &opt))

@@ -161,6 +161,10 @@ struct RunArgs {
     /// Largest task, in samples (memory bound).
     #[arg(long, default_value_t = 2_000_000)]
     max_task_samples: usize,
+    /// Solve tasks with samples flagged `sat: true` (sensor at full scale). By default such
+    /// a task is skipped and named, like a task with a gap.
+    #[arg(long)]
+    allow_saturated: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -232,6 +236,7 @@ fn config(a: &RunArgs) -> Result<Config, imutraj::Error> {
         },
         zupt_field: a.field.clone(),
         max_task_samples: a.max_task_samples,
+        allow_saturated: a.allow_saturated,
         ..Config::default()
     };
     cfg.lbfgs.max_iters = a.max_iters;

@@ -48,6 +48,10 @@ struct Args {
     /// A time step longer than this counts as a gap (like `gap: true`), s.
     #[arg(long, default_value_t = 0.25)]
     max_dt: f64,
+    /// Integrate through samples flagged `sat: true` (sensor at full scale). By default a
+    /// task with a saturated sample is skipped and named, like a task with a gap.
+    #[arg(long)]
+    allow_saturated: bool,
     /// Write a JSON report (per-task residual velocity, skipped tasks) to this file.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -91,6 +95,7 @@ fn main() -> ExitCode {
         },
         linear: a.linear,
         max_dt: a.max_dt,
+        allow_saturated: a.allow_saturated,
         report: a.report,
     };
     imutraj::cli::run("zupt", || imutraj::zupt::run(a.input.as_deref(), &opt))
