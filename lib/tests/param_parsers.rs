@@ -7,7 +7,7 @@
 //! every error is a data error (exit status 1) whose message starts with the file name, and
 //! every success is right by an independent oracle (the expected accept/reject decision
 //! and values are computed here from the documented rules, not by the parser).
-//! Case counts: `CASES` per test below (11 tests, 16 500 cases in all); docs/robustness.md
+//! Case counts: `CASES` per test below (12 tests, 18 000 cases in all); docs/robustness.md
 //! states them.
 
 // A test file: helpers outside `#[test]` functions may unwrap too.
@@ -16,6 +16,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use imutraj::calib::model::{self, Unit};
 use imutraj::calib::{Calibration, Pose, Regions};
 use imutraj::import::imu_csv::Regions as ImportRegions;
 use imutraj::trajopt::reference::Subject;
@@ -237,12 +238,19 @@ fn vec3() -> impl Strategy<Value = [f64; 3]> {
     prop::array::uniform3(-1.0f64..1.0)
 }
 
+/// A bias whose equivalent M⁻¹·b (M from good_matrix) is within the gyroscope's bound of
+/// 1 rad/s: M is diagonally dominant by at least 0.5 − 2·0.1 = 0.3 per row, so (Varah's
+/// bound) |M⁻¹·b|∞ ≤ |b|∞ / 0.3 < 0.5.
+fn bias3() -> impl Strategy<Value = [f64; 3]> {
+    prop::array::uniform3(-0.15f64..0.15)
+}
+
 /// A calibration file with its acc matrix, acc bias, gyr matrix, gyr bias.
 type CalCase = (Value, [[f64; 3]; 3], [f64; 3], [[f64; 3]; 3], [f64; 3]);
 
 /// A valid imutraj calibration file and its values.
 fn imutraj_cal() -> impl Strategy<Value = CalCase> {
-    (good_matrix(), vec3(), good_matrix(), vec3(), any::<bool>()).prop_map(|(am, ab, gm, gb, mag)| {
+    (good_matrix(), vec3(), good_matrix(), bias3(), any::<bool>()).prop_map(|(am, ab, gm, gb, mag)| {
         let mut v = json!({"format": "imutraj-calibration", "format_version": 1,
             "acc": {"bias": ab, "matrix": am}, "gyr": {"bias": gb, "matrix": gm}});
         if mag {
@@ -262,22 +270,111 @@ fn imucal_cal() -> impl Strategy<Value = Value> {
     })
 }
 
-/// What every accepted calibration must satisfy: finite values, invertible matrices, and
-/// the applier inverts the sensor model (raw = M·x + b gives x back).
+/// The documented plausibility rule (docs/robustness.md, "Calibration plausibility"),
+/// computed here from the loaded coefficients and units, independently of
+/// `Calibration::plausibility`: per sensor, with M_SI = M·in/out, the row norms within
+/// [1/4, 4] (raw-count input: within a factor 4 of each other), each row within 30° of the
+/// line of its nominal axis, |M⁻¹·b|·out ≤ 1 g (acc) or 1 rad/s (gyr); |M_g⁻¹·K_ga|·gyr_out
+/// / acc_out ≤ 0.1 (rad/s)/(m/s²); hard iron ≤ 5000 µT.
+fn plausible(c: &Calibration) -> bool {
+    let sensor = |m: &Matrix3<f64>, b: &Vector3<f64>, ui: Unit, uo: Unit, bmax: f64| {
+        let msi = m * (ui.si() / uo.si());
+        let k: Vec<f64> = (0..3).map(|i| msi.row(i).norm()).collect();
+        let (lo, hi) =
+            (k.iter().cloned().fold(f64::INFINITY, f64::min), k.iter().cloned().fold(0.0, f64::max));
+        let scale = if ui == Unit::Au { hi <= 4.0 * lo } else { lo >= 0.25 && hi <= 4.0 };
+        let axes = (0..3).all(|i| msi[(i, i)].abs() / k[i] >= 30f64.to_radians().cos() - 1e-12);
+        let bias = m.try_inverse().is_some_and(|inv| (inv * b * uo.si()).iter().all(|x| x.abs() <= bmax));
+        scale && axes && bias
+    };
+    let g_sens = c
+        .gyr_matrix
+        .try_inverse()
+        .is_some_and(|inv| (inv * c.k_ga * (c.gyr_out.si() / c.acc_out.si())).iter().all(|x| x.abs() <= 0.1));
+    sensor(&c.acc_matrix, &c.acc_bias, c.acc_in, c.acc_out, 9.81)
+        && sensor(&c.gyr_matrix, &c.gyr_bias, c.gyr_in, c.gyr_out, 1.0)
+        && g_sens
+        && c.mag_hard_iron.is_none_or(|h| h.iter().all(|x| x.abs() <= 5000.0))
+}
+
+/// What every accepted calibration must satisfy: finite values, invertible matrices, the
+/// plausibility rule, and a finite output for a sample of ordinary size.
 fn check_accepted(c: &Calibration, x: [f64; 3]) -> Result<(), TestCaseError> {
     for m in [&c.acc_matrix, &c.gyr_matrix, &c.k_ga] {
         prop_assert!(m.iter().all(|v| v.is_finite()));
     }
     prop_assert!(c.acc_bias.iter().chain(c.gyr_bias.iter()).all(|v| v.is_finite()));
-    prop_assert!(imutraj::calib::model::rcond(&c.acc_matrix) >= imutraj::calib::model::SINGULAR_RCOND);
-    prop_assert!(imutraj::calib::model::rcond(&c.gyr_matrix) >= imutraj::calib::model::SINGULAR_RCOND);
-    // Finite coefficients can still overflow (a K_ga entry of 1e308 is accepted: there is no
-    // plausibility bound, see docs/robustness.md); below 1e100 the output must be finite.
-    let big = [&c.acc_matrix, &c.gyr_matrix, &c.k_ga].iter().flat_map(|m| m.iter()).any(|v| v.abs() > 1e100)
-        || c.acc_bias.iter().chain(c.gyr_bias.iter()).any(|v| v.abs() > 1e100);
+    prop_assert!(model::rcond(&c.acc_matrix) >= model::SINGULAR_RCOND);
+    prop_assert!(model::rcond(&c.gyr_matrix) >= model::SINGULAR_RCOND);
+    prop_assert!(plausible(c), "accepted but implausible: {:?}", c);
+    // Plausible coefficients give a finite output (a 1e308 coefficient used to give 1e306
+    // rad/s or an overflow: now refused).
     let out = c.applier().apply_si(x, [0.0; 3]);
-    prop_assert!(big || out.0.iter().chain(out.1.iter()).all(|v| v.is_finite()), "{:?}", out);
+    prop_assert!(out.0.iter().chain(out.1.iter()).all(|v| v.is_finite()), "{:?}", out);
     Ok(())
+}
+
+/// A change that takes a valid file (imutraj_cal) out of the plausibility bounds.
+#[derive(Debug, Clone)]
+enum Implausible {
+    /// Scale one row of the `acc` or `gyr` matrix by this factor (≥ 8.5 or ≤ 0.12).
+    Scale(&'static str, usize, f64),
+    /// Swap two rows of a matrix (90° misalignment).
+    Swap(&'static str, usize),
+    /// One bias entry of this size (≥ 5× the bound).
+    Bias(&'static str, usize, f64),
+    /// One g-sensitivity entry (|x| ≥ 1).
+    GSens(usize, f64),
+    /// One hard-iron entry (|x| > 5000 µT).
+    HardIron(usize, f64),
+}
+
+fn implausible() -> impl Strategy<Value = Implausible> {
+    let sensor = prop::sample::select(&["acc", "gyr"][..]);
+    let big = prop_oneof![4.5f64..100.0, 100.0f64..1e300, Just(1e308)];
+    // Row norms of good_matrix are 0.5..2.01: these take one outside 1/4..4 whatever it was,
+    // and leave the matrix invertible (rcond ≥ 1e-10), so the refusal is for plausibility.
+    let scale = prop_oneof![8.5f64..100.0, 100.0f64..1e8, 1e-8f64..0.12];
+    let sign = prop::sample::select(&[-1.0, 1.0][..]);
+    prop_oneof![
+        (sensor.clone(), 0usize..3, scale).prop_map(|(s, r, k)| Implausible::Scale(s, r, k)),
+        (sensor.clone(), 0usize..3).prop_map(|(s, r)| Implausible::Swap(s, r)),
+        (sensor, 0usize..3, big.clone(), sign.clone()).prop_map(|(s, i, k, sg)| Implausible::Bias(
+            s,
+            i,
+            sg * (k * if s == "acc" { 9.81 } else { 1.0 } * 5.0 / 4.5).min(1e308)
+        )),
+        (0usize..9, big.clone(), sign.clone()).prop_map(|(i, k, sg)| Implausible::GSens(i, sg * k / 4.5)),
+        (0usize..3, prop_oneof![5000.5f64..1e6, Just(1e308)], sign)
+            .prop_map(|(i, k, sg)| Implausible::HardIron(i, sg * k)),
+    ]
+}
+
+fn make_implausible(v: &mut Value, change: &Implausible) {
+    match *change {
+        Implausible::Scale(s, r, k) => {
+            for j in 0..3 {
+                let x = v[s]["matrix"][r][j].as_f64().unwrap();
+                v[s]["matrix"][r][j] = json!(x * k);
+            }
+        }
+        Implausible::Swap(s, r) => {
+            let (a, b) = (v[s]["matrix"][r].clone(), v[s]["matrix"][(r + 1) % 3].clone());
+            v[s]["matrix"][r] = b;
+            v[s]["matrix"][(r + 1) % 3] = a;
+        }
+        Implausible::Bias(s, i, x) => v[s]["bias"][i] = json!(x),
+        Implausible::GSens(i, x) => {
+            let mut m = [[0.0; 3]; 3];
+            m[i / 3][i % 3] = x;
+            v["gyr"]["g_sensitivity"] = json!(m);
+        }
+        Implausible::HardIron(i, x) => {
+            let mut h = [1.0, -2.0, 3.0];
+            h[i] = x;
+            v["mag"] = json!({ "hard_iron": h });
+        }
+    }
 }
 
 proptest! {
@@ -335,6 +432,21 @@ proptest! {
         let e = Calibration::from_value(&v, "cal.json").unwrap_err();
         check_error(&e, "cal.json")?;
         prop_assert!(e.msg.contains("singular"), "{}", e);
+    }
+
+    /// A valid file with one coefficient out of the plausibility bounds is always refused,
+    /// naming the key; the oracle agrees that it is implausible.
+    #[test]
+    fn calibration_implausible_is_refused((v, ..) in imutraj_cal(), change in implausible()) {
+        let mut v = v;
+        make_implausible(&mut v, &change);
+        match Calibration::from_value(&v, "cal.json") {
+            Ok(c) => prop_assert!(false, "{:?} accepted: {:?}", change, c),
+            Err(e) => {
+                check_error(&e, "cal.json")?;
+                prop_assert!(e.msg.starts_with("implausible calibration: `"), "{:?}: {}", change, e);
+            }
+        }
     }
 
     /// Byte edits and truncations of a valid file on disk (Calibration::load).

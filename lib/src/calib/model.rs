@@ -178,6 +178,32 @@ fn unit(obj: &Value, key: &str, path: &str, default: Unit, acc: bool) -> Result<
 /// Smallest/largest singular value below which a matrix counts as singular.
 pub const SINGULAR_RCOND: f64 = 1e-10;
 
+// Plausibility bounds of a loaded calibration (issue 10; docs/robustness.md, "Calibration
+// plausibility"). Coefficients are compared in SI after the file's unit conversion
+// (raw m/s² or rad/s per calibrated m/s² or rad/s); biases and the g-sensitivity as the
+// equivalent error of the calibrated output, `M⁻¹·b` and `M_g⁻¹·K_ga`, so that a file in raw
+// counts (a.u.) is bounded too. Each bound is one to two orders of magnitude beyond what
+// MEMS datasheets give (scale error ≤ 3 %, misalignment ≤ 2°, zero-g offset ≤ 150 mg,
+// zero-rate offset ≤ 25 °/s, g-sensitivity ≤ 0.1 °/s/g): only a broken fit, a wrong unit or
+// a corrupted file is refused.
+
+/// Sensitivity of every axis (row norm of the matrix, SI) within [1/SCALE_MAX, SCALE_MAX];
+/// with raw-count input (`a.u.`, no absolute scale) the axes of one sensor within a factor
+/// SCALE_MAX of each other.
+pub const SCALE_MAX: f64 = 4.0;
+/// Angle between each axis's sensitivity direction (row of V) and the line of its nominal
+/// axis. The sign is free: a flipped axis is a convention (imucal's calibration of its
+/// annotated session has R_g ≈ −I: the rotations turned the other way), a swapped one is not.
+pub const MISALIGNMENT_MAX_DEG: f64 = 30.0;
+/// Equivalent accelerometer bias per axis, m/s² (1 g).
+pub const ACC_BIAS_MAX: f64 = G;
+/// Equivalent gyroscope bias per axis, rad/s (57 °/s).
+pub const GYR_BIAS_MAX: f64 = 1.0;
+/// Equivalent gyroscope g-sensitivity per entry, (rad/s)/(m/s²) (56 °/s per g).
+pub const G_SENSITIVITY_MAX: f64 = 0.1;
+/// Magnetometer hard-iron offset per axis, µT (the largest magnetometer ranges).
+pub const HARD_IRON_MAX: f64 = 5000.0;
+
 /// Reciprocal condition number (σ_min/σ_max) of a 3×3 matrix; 0 when not finite.
 pub fn rcond(m: &Matrix3<f64>) -> f64 {
     if !m.iter().all(|x| x.is_finite()) {
@@ -211,6 +237,9 @@ impl Calibration {
             ));
         };
         cal.check(path)?;
+        if let Err(why) = cal.plausibility() {
+            return Err(bad(path, format!("implausible calibration: {why}")));
+        }
         Ok(cal)
     }
 
@@ -301,6 +330,91 @@ impl Calibration {
                     ),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// The first coefficient outside the plausibility bounds (the constants above), said
+    /// with its value, its bound and the file's key; `Ok` when all are within.
+    pub fn plausibility(&self) -> std::result::Result<(), String> {
+        const AXES: [&str; 3] = ["x", "y", "z"];
+        let imutraj = self.format == Format::Imutraj;
+        let sensors = [
+            (
+                "accelerometer",
+                if imutraj { ("acc.matrix", "acc.bias") } else { ("K_a·R_a", "b_a") },
+                &self.acc_matrix,
+                &self.acc_bias,
+                self.acc_in,
+                self.acc_out,
+                ACC_BIAS_MAX,
+                "m/s²",
+            ),
+            (
+                "gyroscope",
+                if imutraj { ("gyr.matrix", "gyr.bias") } else { ("K_g·R_g", "b_g") },
+                &self.gyr_matrix,
+                &self.gyr_bias,
+                self.gyr_in,
+                self.gyr_out,
+                GYR_BIAS_MAX,
+                "rad/s",
+            ),
+        ];
+        for (sensor, (mkey, bkey), m, b, u_in, u_out, bias_max, unit) in sensors {
+            let (k, v) = split_kv(&(m * (u_in.si() / u_out.si())));
+            if u_in == Unit::Au {
+                let (lo, hi) = (k.min(), k.max());
+                if !(hi <= SCALE_MAX * lo) {
+                    return Err(format!(
+                        "`{mkey}`: the {sensor} axes' scale factors range from {lo:.4e} to {hi:.4e} raw units per {unit}, \
+                         more than a factor {SCALE_MAX} apart"
+                    ));
+                }
+            } else {
+                for (i, ki) in k.iter().enumerate() {
+                    if !(*ki >= 1.0 / SCALE_MAX && *ki <= SCALE_MAX) {
+                        return Err(format!(
+                            "`{mkey}`: the {sensor} scale factor of axis {} is {ki:.4e} (raw per calibrated {unit}), \
+                             outside 1/{SCALE_MAX}..{SCALE_MAX}",
+                            AXES[i]
+                        ));
+                    }
+                }
+            }
+            for i in 0..3 {
+                let deg = v[(i, i)].abs().min(1.0).acos().to_degrees();
+                if !(deg <= MISALIGNMENT_MAX_DEG) {
+                    return Err(format!(
+                        "`{mkey}`: the {sensor} axis {} is {deg:.1}° off the line of its nominal axis (more than \
+                         {MISALIGNMENT_MAX_DEG}°: swapped axes?)",
+                        AXES[i]
+                    ));
+                }
+            }
+            let inv = m.try_inverse().unwrap_or_else(Matrix3::zeros);
+            let beta = inv * b * u_out.si();
+            for (i, x) in beta.iter().enumerate() {
+                if !(x.abs() <= bias_max) {
+                    return Err(format!(
+                        "`{bkey}`: the {sensor} bias of axis {} amounts to {x:.4e} {unit} (at most {bias_max:.3} {unit})",
+                        AXES[i]
+                    ));
+                }
+            }
+        }
+        let inv = self.gyr_matrix.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let sens = inv * self.k_ga * (self.gyr_out.si() / self.acc_out.si());
+        if let Some(x) = sens.iter().find(|x| !(x.abs() <= G_SENSITIVITY_MAX)) {
+            return Err(format!(
+                "`{}`: a gyroscope g-sensitivity of {x:.4e} (rad/s)/(m/s²) (at most {G_SENSITIVITY_MAX})",
+                if imutraj { "gyr.g_sensitivity" } else { "K_ga" }
+            ));
+        }
+        if let Some(h) = self.mag_hard_iron
+            && let Some(x) = h.iter().find(|x| !(x.abs() <= HARD_IRON_MAX))
+        {
+            return Err(format!("`mag.hard_iron`: an offset of {x:.4e} µT (at most {HARD_IRON_MAX} µT)"));
         }
         Ok(())
     }
@@ -628,6 +742,91 @@ mod tests {
         assert!(e.to_string().starts_with("s.json: `K_g·R_g` is singular"), "{e}");
         let v = json!({"K_a": ident(), "cal_type": "Ferraris", "_format_version": "3.0"});
         assert!(Calibration::from_value(&v, "s.json").unwrap_err().to_string().contains("not supported"));
+    }
+
+    #[test]
+    fn implausible_coefficients_are_refused_with_their_key() {
+        let file = |acc_m: Value, acc_b: Value, gyr_m: Value, gyr_b: Value, gs: Value| {
+            json!({"acc": {"bias": acc_b, "matrix": acc_m}, "gyr": {"bias": gyr_b, "matrix": gyr_m, "g_sensitivity": gs},
+                   "mag": {"hard_iron": [30.0, -20.0, 10.0]}})
+        };
+        let z = json!([[0, 0, 0], [0, 0, 0], [0, 0, 0]]);
+        let ok = file(ident(), json!([0.3, -0.2, 0.1]), ident(), json!([0.01, 0, 0]), z.clone());
+        assert!(Calibration::from_value(&ok, "c.json").is_ok());
+        let refused = |v: Value, starts: &str| {
+            let e = Calibration::from_value(&v, "c.json").unwrap_err();
+            assert_eq!(e.exit_code(), 1);
+            assert!(e.to_string().starts_with(&format!("c.json: implausible calibration: {starts}")), "{e}");
+        };
+        // The case found by the property tests: a finite but absurd g-sensitivity.
+        let big = json!([[1e308, 0, 0], [0, 0, 0], [0, 0, 0]]);
+        refused(file(ident(), json!([0, 0, 0]), ident(), json!([0, 0, 0]), big), "`gyr.g_sensitivity`");
+        // Scale factor: 5 raw per true m/s² on y (bounds 1/4..4); 0.2 on z.
+        let m5 = json!([[1, 0, 0], [0, 5, 0], [0, 0, 1]]);
+        refused(
+            file(m5, json!([0, 0, 0]), ident(), json!([0, 0, 0]), z.clone()),
+            "`acc.matrix`: the accelerometer scale factor of axis y is 5.0000e0",
+        );
+        let m02 = json!([[1, 0, 0], [0, 1, 0], [0, 0, 0.2]]);
+        refused(
+            file(ident(), json!([0, 0, 0]), m02, json!([0, 0, 0]), z.clone()),
+            "`gyr.matrix`: the gyroscope scale factor of axis z",
+        );
+        // Swapped x and y axes: 90° from nominal.
+        let sw = json!([[0, 1, 0], [1, 0, 0], [0, 0, 1]]);
+        refused(
+            file(sw, json!([0, 0, 0]), ident(), json!([0, 0, 0]), z.clone()),
+            "`acc.matrix`: the accelerometer axis x is 90.0°",
+        );
+        // A flipped axis is a sign convention, accepted (see MISALIGNMENT_MAX_DEG).
+        let fl = json!([[-1, 0, 0], [0, 1, 0], [0, 0, -1]]);
+        assert!(
+            Calibration::from_value(
+                &file(ident(), json!([0, 0, 0]), fl, json!([0, 0, 0]), z.clone()),
+                "c.json"
+            )
+            .is_ok()
+        );
+        // Biases: 1.5 g; 2 rad/s.
+        refused(
+            file(ident(), json!([0, 14.7, 0]), ident(), json!([0, 0, 0]), z.clone()),
+            "`acc.bias`: the accelerometer bias of axis y",
+        );
+        refused(
+            file(ident(), json!([0, 0, 0]), ident(), json!([0, 0, -2.0]), z.clone()),
+            "`gyr.bias`: the gyroscope bias of axis z",
+        );
+        let mut v = ok.clone();
+        v["mag"]["hard_iron"] = json!([0, 0, 1e6]);
+        refused(v, "`mag.hard_iron`");
+        // Raw counts (a.u.): no absolute scale, but the axes within a factor 4 of each other;
+        // biases bounded through the scale (M⁻¹·b): 2000 counts at 200 counts per m/s² = 10 m/s².
+        let k = |a: f64, b: f64, c: f64| json!([[a, 0, 0], [0, b, 0], [0, 0, c]]);
+        let imucal = |ka: Value, ba: Value| {
+            json!({"K_a": ka, "R_a": ident(), "b_a": ba, "K_g": k(16.0, 16.0, 16.0), "R_g": ident(),
+                   "K_ga": z.clone(), "b_g": [1.0, -2.0, 3.0], "acc_unit": "m/s^2", "gyr_unit": "deg/s",
+                   "from_acc_unit": "a.u.", "from_gyr_unit": "a.u.", "cal_type": "Ferraris", "_format_version": "2.0.0"})
+        };
+        assert!(
+            Calibration::from_value(&imucal(k(200.0, 210.0, 205.0), json!([50, -40, 30])), "c.json").is_ok()
+        );
+        refused(
+            imucal(k(200.0, 1000.0, 205.0), json!([0, 0, 0])),
+            "`K_a·R_a`: the accelerometer axes' scale factors range from 2.0000e2 to 1.0000e3",
+        );
+        refused(
+            imucal(k(200.0, 200.0, 200.0), json!([0, 2000, 0])),
+            "`b_a`: the accelerometer bias of axis y amounts to 1.0000e1 m/s²",
+        );
+        // The shipped imucal files are plausible.
+        for text in [
+            include_str!("../../../testdata/calib/legacy_calibration_pre_2.0.json"),
+            include_str!("../../../testdata/calib/expected_cal_of_annotated_session.json"),
+            include_str!("../../../testdata/calib/derived_cal_of_example_ferraris_session_imucal.json"),
+        ] {
+            let v: Value = serde_json::from_str(text).unwrap();
+            Calibration::from_value(&v, "f.json").unwrap();
+        }
     }
 }
 

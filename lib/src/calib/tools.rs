@@ -78,7 +78,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let warnings = match a.method {
         Method::Stancin => {
             let (file, w) = fit_stancin(&s, &regions, &opt).map_err(|e| e.in_input(name.clone()))?;
-            cli::write_json(&a.out, &file)?;
+            write_fit(&a.out, &file, &w, &name)?;
             w
         }
         Method::Ferraris => {
@@ -92,7 +92,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
             );
             let (file, w) = fit_ferraris(&s, &regions, &opt, Unit::MPerS2, Unit::RadPerS, Some(comment))
                 .map_err(|e| e.in_input(name.clone()))?;
-            cli::write_json(&a.out, &file)?;
+            write_fit(&a.out, &file, &w, &name)?;
             w
         }
     };
@@ -100,6 +100,29 @@ pub fn fit(a: &FitArgs) -> Result<()> {
         warn(w);
     }
     Ok(())
+}
+
+/// Write a fitted calibration, unless `apply` would refuse to load it (singular, or outside
+/// the plausibility bounds of `Calibration::plausibility`): then the fit's warnings and the
+/// reason are printed and nothing is written (exit 1). A fit that bad comes from wrong pose
+/// labels or regions, a sensor that moved during a static pose, or a wrong --angle.
+fn write_fit<T: Serialize>(out: &std::path::Path, file: &T, warnings: &[String], input: &str) -> Result<()> {
+    let v = serde_json::to_value(file).map_err(|e| Error::data_in(input, e.to_string()))?;
+    if let Err(e) = Calibration::from_value(&v, &out.display().to_string()) {
+        for w in warnings {
+            warn(w);
+        }
+        return Err(Error::data_in(
+            input,
+            format!(
+                "the fitted calibration would be refused by apply, so {} is not written: {} \
+                 (check the pose labels or --regions, that the sensor was still in each pose, and --angle)",
+                out.display(),
+                e.msg
+            ),
+        ));
+    }
+    cli::write_json(out, file)
 }
 
 /// Flags of `imu-calibrate apply`.

@@ -201,7 +201,11 @@ pub fn run(input: Option<&Path>, opts: &Options) -> Result<()> {
             if task.phases.len() < 4 {
                 // The task's first sample: the onset of its first phase (the labels' span),
                 // or of its split interval when no phase was kept.
-                let first = task.phases.first().and_then(|&p| seg.post.intervals.get(p)).map_or(task.span.on, |m| m.on);
+                let first = task
+                    .phases
+                    .first()
+                    .and_then(|&p| seg.post.intervals.get(p))
+                    .map_or(task.span.on, |m| m.on);
                 eprintln!(
                     "dynamos-segment: warning: {}:{}: task {} has {} phase{} (fewer than four; reported, not padded)",
                     rec.name,

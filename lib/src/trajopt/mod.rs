@@ -226,7 +226,8 @@ pub fn task_data(
                 labels.push(0);
             }
         }
-        if !allow_saturated && saturated.is_none() && rec.get::<bool>(schema::SAT).map_err(at)? == Some(true) {
+        if !allow_saturated && saturated.is_none() && rec.get::<bool>(schema::SAT).map_err(at)? == Some(true)
+        {
             saturated = Some(Skip {
                 line: rec.line_no,
                 why: format!(
@@ -256,17 +257,18 @@ pub fn task_data(
         }
     }
     let h = (t[n - 1] - t[0]) / (n - 1) as f64;
-    let gap = t.windows(2).enumerate().find(|(_, w)| ((w[1] - w[0]) - h).abs() > max_step_dev * h).map(
-        |(i, w)| Skip {
-            line: recs[i + 1].line_no,
-            why: format!(
-                "gap in t at line {}: step {:.4} s against the task's mean {:.4} s",
-                recs[i + 1].line_no,
-                w[1] - w[0],
-                h
-            ),
-        },
-    );
+    let gap =
+        t.windows(2).enumerate().find(|(_, w)| ((w[1] - w[0]) - h).abs() > max_step_dev * h).map(|(i, w)| {
+            Skip {
+                line: recs[i + 1].line_no,
+                why: format!(
+                    "gap in t at line {}: step {:.4} s against the task's mean {:.4} s",
+                    recs[i + 1].line_no,
+                    w[1] - w[0],
+                    h
+                ),
+            }
+        });
     let cause = match (gap, saturated) {
         (Some(g), Some(s)) => Some(if s.line < g.line { s } else { g }),
         (g, s) => g.or(s),
@@ -418,7 +420,8 @@ pub fn costs_mode(input: Option<&Path>, a: &str, b: &str, subject: Option<&Path>
         input,
         Config::default().max_task_samples,
         |name, k, recs| {
-            let (da, db) = match (task_data(name, recs, a, 0.5, true)?, task_data(name, recs, b, 0.5, true)?) {
+            let (da, db) = match (task_data(name, recs, a, 0.5, true)?, task_data(name, recs, b, 0.5, true)?)
+            {
                 (Ok(x), Ok(y)) => (x, y),
                 (Err(Skip { line, why }), _) | (_, Err(Skip { line, why })) => {
                     let _ = writeln!(err.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");

@@ -172,13 +172,24 @@ impl Task {
     /// Whether the sample at `line` stops the integration of the task (docs/zupt.md,
     /// "Gaps, saturation and nulls"); the first cause is kept.
     #[allow(clippy::too_many_arguments)]
-    fn check(&mut self, opt: &Options, line: usize, t: f64, dt: Option<f64>, gap: bool, sat: bool, null: bool) {
+    fn check(
+        &mut self,
+        opt: &Options,
+        line: usize,
+        t: f64,
+        dt: Option<f64>,
+        gap: bool,
+        sat: bool,
+        null: bool,
+    ) {
         self.saturated += usize::from(sat);
         let first = self.items.is_empty();
         if self.refuse.is_none() {
             if !first && gap {
-                self.refuse =
-                    Some((line, format!("gap in the IMU clock at t = {t} s (line {line}): not integrated across it")));
+                self.refuse = Some((
+                    line,
+                    format!("gap in the IMU clock at t = {t} s (line {line}): not integrated across it"),
+                ));
             } else if let Some(dt) = dt.filter(|&d| !first && d > opt.max_dt * (1.0 + 1e-9)) {
                 self.refuse = Some((
                     line,
@@ -198,8 +209,10 @@ impl Task {
             }
         }
         if self.null_acc.is_none() && null {
-            self.null_acc =
-                Some((line, format!("acc_free is null at t = {t} s (line {line}): orient could not compute it")));
+            self.null_acc = Some((
+                line,
+                format!("acc_free is null at t = {t} s (line {line}): orient could not compute it"),
+            ));
         }
     }
 }
