@@ -358,6 +358,46 @@ def run_scenarios(res, b, env, work):
             ok = bool(skipped) and named
             res.add("scenario", name, case, ok, first_line(stderr) or "no message", status)
 
+    # Saturation (`sat: true`, as imu-calibrate --full-scale-* and vicon-align write it) on
+    # a few samples inside task 2, given directly to each integrating stage: task 2 is
+    # skipped at the first saturated sample's line, named on stderr and in the report, the
+    # other tasks are integrated; --allow-saturated integrates task 2 again.
+    for name in ["orient", "zupt", "trajopt"]:
+        objs = load_objs(os.path.join(stages, name + ".in.ndjson"))
+        a, z = task_span(objs, 2)
+        first_sat = (a + z) // 2
+        v = [{**o, "sat": first_sat <= i < first_sat + 5} for i, o in enumerate(objs)]
+        sat_line = first_sat + 1
+        path = os.path.join(work, f"sat-{name}.ndjson")
+        write_lines(path, v)
+        cmd = dict((t["name"], t["cmd"]) for t in TOOLS)[name]
+        report = os.path.join(work, f"sat-{name}.report.json")
+        with open(path, "rb") as f:
+            data = f.read()
+        status, out, stderr = run(cmd + ["--report", report], data, work)
+        case = "saturated samples in task 2"
+        if panicked(status, stderr) or status != 0:
+            res.add("scenario", name, case, False, f"status {status}: {first_line(stderr)}", status)
+            continue
+        rep = json.load(open(report))
+        outo = [json.loads(ln) for ln in out.split(b"\n") if ln.strip()]
+        field = {"orient": "acc_free", "zupt": "pos_zupt", "trajopt": "pos_opt"}[name]
+        skipped = sorted(t["task"] for t in rep.get("tasks", []) if t.get("skipped"))
+        msg_ok = stderr.startswith(f"{name}: <stdin>:{sat_line}: task 2 skipped: ") and "saturated" in first_line(stderr)
+        nulls = all(o.get(field) is None for o in outo if o.get("task") == 2)
+        others = all(o.get(field) is not None for o in outo if o.get("task") in (1, 3))
+        ok = msg_ok and skipped == [2] and nulls and others and len(outo) == len(v)
+        detail = "" if ok else f" [skipped {skipped}, task 2 null {nulls}, tasks 1, 3 computed {others}, {len(outo)}/{len(v)} records]"
+        res.add("scenario", name, case, ok, first_line(stderr) + detail, status)
+        status, out, stderr = run(cmd + ["--allow-saturated", "--report", report], data, work)
+        rep = json.load(open(report)) if status == 0 else {}
+        outo = [json.loads(ln) for ln in out.split(b"\n") if ln.strip()]
+        ok = (status == 0 and not any(t.get("skipped") for t in rep.get("tasks", []))
+              and all(o.get(field) is not None for o in outo if o.get("task") in (1, 2, 3)))
+        res.add("scenario", name, "saturated, --allow-saturated", ok,
+                f"exit {status}, no task skipped, {field} computed in every task" if ok else
+                f"exit {status}: {first_line(stderr)}", status)
+
     # Whole-recording occlusion: every marker null in every frame.
     mocap = load_objs(env["mocap"])
     path = os.path.join(work, "mocap-all-null.ndjson")
@@ -393,6 +433,18 @@ def run_scenarios(res, b, env, work):
     del c["gyr"]["bias"]
     variants.append(("missing gyr.bias", c))
     variants.append(("not a calibration ({})", {}))
+    c = json.loads(json.dumps(cal))
+    c["gyr"]["g_sensitivity"] = [[1e308, 0, 0], [0, 0, 0], [0, 0, 0]]
+    variants.append(("implausible: g-sensitivity 1e308", c))
+    c = json.loads(json.dumps(cal))
+    c["acc"]["matrix"] = [[x * 9.81 for x in row] for row in c["acc"]["matrix"]]
+    variants.append(("implausible: acc.matrix in g (×9.81)", c))
+    c = json.loads(json.dumps(cal))
+    c["gyr"]["bias"] = [0.0, 0.0, 35.0]
+    variants.append(("implausible: gyr.bias 35 rad/s (deg/s?)", c))
+    c = json.loads(json.dumps(cal))
+    c["acc"]["matrix"] = [c["acc"]["matrix"][1], c["acc"]["matrix"][0], c["acc"]["matrix"][2]]
+    variants.append(("implausible: acc axes x, y swapped", c))
     for case, c in variants:
         path = os.path.join(work, "cal-bad.json")
         json.dump(c, open(path, "w"))
@@ -516,9 +568,12 @@ def check_calibrate(lin, lout):
     return None
 
 
-def pipeline_lost(res, b, env, work, label, imu_path):
+def pipeline_lost(res, b, env, work, label, imu_path, expect=None):
     """Run the pipeline stage by stage on imu_path; check counts, pass-through and that
-    every skipped task is named on stderr and in the report."""
+    every skipped task is named on stderr and in the report. `expect`: task → words one of
+    which the skip reason must contain, for the tasks orient, zupt and trajopt must skip
+    (none when None); score must then write a `skipped` row for each of them."""
+    expect = expect or {}
     d = os.path.join(work, "lost-" + label)
     os.makedirs(d, exist_ok=True)
     stages = [
@@ -575,8 +630,16 @@ def pipeline_lost(res, b, env, work, label, imu_path):
                 k = int(ln.split("task ", 1)[1].split()[0].rstrip(":,"))
                 if k not in skipped:
                     problems.append(f"stderr names task {k} skipped, the report does not")
+        if name in ("orient", "zupt", "trajopt"):
+            if sorted(skipped) != sorted(expect):
+                problems.append(f"skipped tasks {skipped}, want {sorted(expect)}")
+            reasons = {t["task"]: t.get("skipped") or "" for t in rep.get("tasks", []) if isinstance(t, dict)}
+            for k, words in expect.items():
+                if not any(w in reasons.get(k, "") for w in words):
+                    problems.append(f"task {k} skipped for {reasons.get(k)!r}, want {' or '.join(words)}")
         if skipped:
-            msg += f"; skipped tasks {skipped} (stderr and report)"
+            msg += f"; skipped tasks {skipped} (stderr and report: " + "; ".join(
+                f"{t['task']}: {t['skipped'].split(' (')[0]}" for t in rep["tasks"] if t.get("skipped")) + ")"
         res.add("lost", name, case, not problems, "; ".join(problems) or msg, p.returncode)
         src = out
     # score: rows or a `skipped` row for every (task, method).
@@ -593,6 +656,10 @@ def pipeline_lost(res, b, env, work, label, imu_path):
             skip = [r for r in have if r["row"] == "skipped"]
             if not (axes == ["x", "y", "z"] and not skip) and not (len(skip) == 1 and not axes):
                 problems.append(f"task {k} {e}: {len(axes)} axis rows, {len(skip)} skipped rows")
+    for k in expect:
+        for e in est:
+            if not any(r.get("task") == k and r.get("method") == e and r["row"] == "skipped" for r in rows):
+                problems.append(f"task {k} {e}: no `skipped` row")
     nskip = sum(r["row"] == "skipped" for r in rows)
     if nskip and "skipped" not in p.stderr.decode():
         problems.append("skipped rows not announced on stderr")
@@ -603,18 +670,30 @@ def pipeline_lost(res, b, env, work, label, imu_path):
 
 def run_lost(res, b, env, work):
     pipeline_lost(res, b, env, work, "clean", os.path.join(env["rec"], "imu.ndjson"))
-    # Faulty: dropped packets (0.5 s) and saturation inside task 2.
+    # Faulty: dropped packets (0.5 s) inside task 2 and a saturation burst (accelerometer x
+    # at +16 g, gyroscope z at -2000 °/s, 0.1 s) inside task 3, on the IMU clock. The task
+    # times come from the clean run (mocap clock) and vicon-align's delay (t_mocap = t_imu +
+    # delay).
+    clean = os.path.join(work, "lost-clean")
+    seg = load_objs(os.path.join(clean, "dynamos-segment.ndjson"))
+    delay = json.load(open(os.path.join(clean, "vicon-align.json")))["delay_s"]
+    mid = {}
+    for k in (2, 3):
+        a, z = task_span(seg, k)
+        mid[k] = 0.5 * (seg[a]["t"] + seg[z]["t"]) - delay
     objs = load_objs(os.path.join(env["rec"], "imu.ndjson"))
     v = []
     for o in objs:
-        if 50.0 < o["t"] < 50.5:
+        if mid[2] < o["t"] < mid[2] + 0.5:
             continue
-        if 51.0 <= o["t"] < 51.1:
-            o = {**o, "acc": [16 * 9.81, o["acc"][1], o["acc"][2]]}
+        if mid[3] <= o["t"] < mid[3] + 0.1:
+            o = {**o, "acc": [16 * 9.81, o["acc"][1], o["acc"][2]],
+                 "gyr": [o["gyr"][0], o["gyr"][1], -2000 * 3.141592653589793 / 180]}
         v.append(o)
     path = os.path.join(work, "imu-faulty.ndjson")
     write_lines(path, v)
-    pipeline_lost(res, b, env, work, "gap + saturation", path)
+    pipeline_lost(res, b, env, work, "gap + saturation", path,
+                  expect={2: ("gap", "time step"), 3: ("saturated",)})
 
 
 TOOLS = []

@@ -607,6 +607,15 @@ mod tests {
         assert!(why.starts_with("gap in t at line 110"), "{why}");
         let Err(Skip { line, .. }) = run(&recs(Some(50), Some(100), None), false) else { panic!() };
         assert_eq!(line, 60);
+        // `gap: true` (vicon-align's flag on evenly resampled frames) after the first sample.
+        let mut v = recs(None, None, Some(0));
+        v[120].set(schema::GAP, &true);
+        let Err(Skip { line, why }) = run(&v, false) else { panic!() };
+        assert_eq!(line, 130);
+        assert!(why.starts_with("gap in the IMU clock at line 130"), "{why}");
+        let mut v = recs(None, None, None);
+        v[0].set(schema::GAP, &true);
+        assert!(run(&v, false).is_ok(), "a gap before the task's first sample is outside it");
         // Without a cause, the first null field; a task whose phases are wrong, its first line.
         let Err(Skip { line, why }) = run(&recs(None, None, Some(30)), false) else { panic!() };
         assert_eq!((line, why.as_str()), (40, "`pos_zupt` is null at line 40"));

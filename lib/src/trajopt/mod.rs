@@ -196,8 +196,10 @@ pub struct Skip {
 
 /// Extract times, phases and one 3-vector field of a task. `Ok(Err(skip))` when the task
 /// must be skipped; `Err` when the stream is malformed. The causes come first (the earliest
-/// of a gap in `t` and, unless `allow_saturated`, a sample flagged `sat: true`), then a null
-/// field (what an upstream tool wrote for a task it skipped), then the phases.
+/// of a gap in `t`, a sample after the first flagged `gap: true` by vicon-align, whose output
+/// is evenly sampled across the IMU's gap, and, unless `allow_saturated`, a sample flagged
+/// `sat: true`), then a null field (what an upstream tool wrote for a task it skipped), then
+/// the phases.
 pub fn task_data(
     name: &str,
     recs: &[Record],
@@ -212,7 +214,8 @@ pub fn task_data(
     let mut est: [Vec<f64>; 3] = Default::default();
     let mut missing: Option<Skip> = None;
     let mut saturated: Option<Skip> = None;
-    for rec in recs {
+    let mut flagged_gap: Option<Skip> = None;
+    for (i, rec) in recs.iter().enumerate() {
         let at = |m: String| Error::data_at(name, rec.line_no, m);
         t.push(rec.f64(schema::T).map_err(at)?);
         match rec.get::<i64>(schema::PHASE).map_err(|m| at(format!("{m} (expected 0..4 or null)")))? {
@@ -225,6 +228,15 @@ pub fn task_data(
                 });
                 labels.push(0);
             }
+        }
+        if i > 0 && flagged_gap.is_none() && rec.get::<bool>(schema::GAP).map_err(at)? == Some(true) {
+            flagged_gap = Some(Skip {
+                line: rec.line_no,
+                why: format!(
+                    "gap in the IMU clock at line {} (`gap: true`): not integrated across it",
+                    rec.line_no
+                ),
+            });
         }
         if !allow_saturated && saturated.is_none() && rec.get::<bool>(schema::SAT).map_err(at)? == Some(true)
         {
@@ -269,10 +281,7 @@ pub fn task_data(
                 ),
             }
         });
-    let cause = match (gap, saturated) {
-        (Some(g), Some(s)) => Some(if s.line < g.line { s } else { g }),
-        (g, s) => g.or(s),
-    };
+    let cause = [gap, flagged_gap, saturated].into_iter().flatten().min_by_key(|s| s.line);
     if let Some(skip) = cause.or(missing) {
         return Ok(Err(skip));
     }
