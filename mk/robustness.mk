@@ -19,3 +19,32 @@ robustness:
 
 robustness-doc:
 	@$(MAKE) --no-print-directory robustness ROBUSTNESS_ARGS="--markdown docs/robustness-catalogue.md"
+
+# Fuzz targets (issue 10): fuzz/ is its own workspace (libfuzzer-sys compiles libFuzzer's
+# C++, which the normal build must not need). `fuzz-build` compiles and links every target
+# on the stable toolchain into target/ (sharing the workspace's compiled dependencies: a few
+# seconds once libFuzzer is built); `fuzz-smoke` runs each for FUZZ_RUNS inputs from seeds
+# made of testdata (without coverage instrumentation: a smoke test, not fuzzing; for real
+# fuzzing see docs/robustness.md, "Fuzzing status").
+FUZZ_TARGETS := stream_record c3d csv mat calibration subject
+FUZZ_RUNS ?= 20000
+FUZZ_WORK ?= target/fuzz-smoke
+
+.PHONY: fuzz-build fuzz-smoke
+fuzz-build:
+	cd fuzz && CARGO_TARGET_DIR=../target $(CARGO) build --locked --bins --quiet
+	@echo "fuzz-build: $(words $(FUZZ_TARGETS)) targets built ($(FUZZ_TARGETS))"
+
+fuzz-smoke: fuzz-build
+	@rm -rf $(FUZZ_WORK) && mkdir -p $(FUZZ_WORK)/stream_record $(FUZZ_WORK)/c3d $(FUZZ_WORK)/csv $(FUZZ_WORK)/mat $(FUZZ_WORK)/calibration $(FUZZ_WORK)/subject
+	@cp testdata/import/c3d/*.c3d $(FUZZ_WORK)/c3d/ && cp testdata/import/broad/*.mat $(FUZZ_WORK)/mat/
+	@(printf '\000'; head -c 3000 testdata/import/ue_adl/ADL001DR1_head.csv) > $(FUZZ_WORK)/csv/nexus
+	@(printf '\001'; head -c 3000 testdata/import/imucal/annotated_session_excerpt.csv) > $(FUZZ_WORK)/csv/imucal
+	@(printf '\002'; head -c 3000 testdata/import/gaitmap/imu_sample_head.csv) > $(FUZZ_WORK)/csv/gaitmap
+	@head -20 testdata/cli/trajopt/run.in/task.ndjson > $(FUZZ_WORK)/stream_record/task
+	@cp testdata/calib/*cal*.json $(FUZZ_WORK)/calibration/ && cp testdata/cli/trajopt/run.in/subject.json $(FUZZ_WORK)/subject/
+	@set -e; for t in $(FUZZ_TARGETS); do \
+	  runs=$(FUZZ_RUNS); [ $$t = subject ] && runs=$$(( $(FUZZ_RUNS) / 20 )); \
+	  target/debug/$$t -runs=$$runs -max_len=8192 -seed=1 -rss_limit_mb=512 -timeout=10 $(FUZZ_WORK)/$$t > $(FUZZ_WORK)/$$t.log 2>&1 \
+	    || { echo "fuzz-smoke: $$t failed, see $(FUZZ_WORK)/$$t.log"; exit 1; }; \
+	  echo "fuzz-smoke: $$t: $$runs runs, no crash"; done
