@@ -30,6 +30,10 @@ FUZZ_TARGETS := stream_record c3d csv mat calibration subject
 FUZZ_RUNS ?= 20000
 FUZZ_WORK ?= target/fuzz-smoke
 
+# `make test` builds the targets, so one that stops compiling fails CI (measured: libFuzzer
+# from scratch 38 s of CPU, 75 s wall on this loaded machine; then seconds).
+test: fuzz-build
+
 .PHONY: fuzz-build fuzz-smoke
 fuzz-build:
 	cd fuzz && CARGO_TARGET_DIR=../target $(CARGO) build --locked --bins --quiet

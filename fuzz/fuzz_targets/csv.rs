@@ -17,13 +17,19 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         1 => {
-            let o = CsvOptions { rate: Some(204.8), acc: Some(Unit::Counts), gyr: Some(Unit::Counts), ..Default::default() };
+            let o = CsvOptions {
+                rate: Some(204.8),
+                acc: Some(Unit::Counts),
+                gyr: Some(Unit::Counts),
+                ..Default::default()
+            };
             if let Ok(mut r) = ImuCsv::new(Lines::new(b, "x.csv"), Layout::Imucal, &o) {
                 let _ = r.read_sorted();
             }
         }
         _ => {
-            let o = CsvOptions { rate: Some(204.8), sensor: Some("left_sensor".into()), ..Default::default() };
+            let o =
+                CsvOptions { rate: Some(204.8), sensor: Some("left_sensor".into()), ..Default::default() };
             if let Ok(mut r) = ImuCsv::new(Lines::new(b, "g.csv"), Layout::Gaitmap, &o) {
                 while let Ok(Some(_)) = r.next_sample() {}
             }

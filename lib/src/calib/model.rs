@@ -336,6 +336,8 @@ impl Calibration {
 
     /// The first coefficient outside the plausibility bounds (the constants above), said
     /// with its value, its bound and the file's key; `Ok` when all are within.
+    // `!(x <= bound)`: a NaN (from inf − inf in a product) must fail the bound, not pass it.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn plausibility(&self) -> std::result::Result<(), String> {
         const AXES: [&str; 3] = ["x", "y", "z"];
         let imutraj = self.format == Format::Imutraj;
