@@ -305,6 +305,19 @@ impl Problem {
         Problem { n, h, phases, terms, constraints }
     }
 
+    /// Multiply the quadrature weight of row r of every `kind` term by `factors[r]` (the
+    /// error-model weights of `model.rs`; rows of the reference are samples, rows of the
+    /// ZUPT velocity are steps).
+    pub fn scale_rows(&mut self, kind: Kind, factors: &[f64]) {
+        for (t, rows) in self.terms.iter_mut() {
+            if t.kind == kind {
+                for (w, f) in rows.wt.iter_mut().zip(factors) {
+                    *w *= f;
+                }
+            }
+        }
+    }
+
     /// Whether any term is L1.
     pub fn has_l1(&self) -> bool {
         self.terms.iter().any(|(t, _)| t.norm == Norm::L1)

@@ -12,6 +12,7 @@ pub mod exact;
 pub mod harness;
 pub mod lbfgs;
 pub mod measure;
+pub mod model;
 pub mod reference;
 
 use std::io::Write;
@@ -37,16 +38,18 @@ pub enum Solver {
 
 /// Default weights (see `docs/trajopt.md`, "Defaults", for how they were chosen). Units:
 /// position terms are per m²·s; smoothness per (m/s²)²·s, i.e. w_s = τ⁴ relative to a
-/// position term with τ the time scale below which the optimum is smoothed.
+/// position term with τ the time scale below which the optimum is smoothed. With the
+/// error-model weighting (the default, `model.rs`) the reference and ZUPT-velocity weights
+/// are multipliers of the model's per-sample weights (1 = the model as it is).
 pub const DEFAULT_WEIGHTS: [(Kind, f64); 8] = [
     (Kind::Symmetry, 0.0),
-    (Kind::CoupledSymmetry, 3.0),
+    (Kind::CoupledSymmetry, 1000.0),
     (Kind::Jerk, 0.0),
     (Kind::Energy, 0.0),
     (Kind::Smoothness, 1e-4),
     (Kind::Reference, 1.0),
     (Kind::Zupt, 0.0),
-    (Kind::ZuptVelocity, 10.0),
+    (Kind::ZuptVelocity, 1.0),
 ];
 
 /// Default weight of a term.
@@ -61,8 +64,15 @@ pub const fn default_weight(kind: Kind) -> f64 {
     0.0
 }
 
-/// Default of `--drift-scale`, m (see `Config::drift_scale`).
-pub const DEFAULT_DRIFT_SCALE: f64 = 0.02;
+/// How the reference and ZUPT terms are weighted along the task.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Weighting {
+    /// Every row by the quadrature weight h times the term's weight (the thesis's form).
+    Fixed,
+    /// The error model of `model.rs` (our addition; the default).
+    Model(model::Model),
+}
 
 /// How far the estimate breaks two invariants of the task on axis `a`: it should end where
 /// it started, and the bottle should be put back where it was taken (end of phase 3 = end
@@ -88,10 +98,14 @@ pub struct Config {
     pub max_task_samples: usize,
     /// Largest allowed deviation of a sampling interval from the task's mean step.
     pub max_step_dev: f64,
-    /// Drift-weighted tie (m): scale the ZUPT terms of an axis by s² / (s² + e²), e² the
-    /// mean square of the ZUPT's closure and bottle-return mismatches on that axis. `None`:
-    /// fixed weights.
+    /// Drift-weighted tie (m, fixed weighting only): scale the ZUPT terms of an axis by
+    /// s² / (s² + e²), e² the mean square of the ZUPT's closure and bottle-return mismatches
+    /// on that axis. `None`: off.
     pub drift_scale: Option<f64>,
+    /// Weighting of the reference and ZUPT terms.
+    pub weighting: Weighting,
+    /// Remove each ZUPT interval's velocity drift linearly before tying to it (`model.rs`).
+    pub dedrift: bool,
 }
 
 impl Default for Config {
@@ -101,13 +115,15 @@ impl Default for Config {
                 .iter()
                 .map(|&(kind, weight)| Term { kind, weight, norm: Norm::L2 })
                 .collect(),
-            ends: Ends::Closed,
+            ends: Ends::Pinned,
             solver: Solver::Exact,
             lbfgs: lbfgs::Options::default(),
             zupt_field: schema::POS_ZUPT.to_owned(),
             max_task_samples: 2_000_000,
             max_step_dev: 0.5,
-            drift_scale: Some(DEFAULT_DRIFT_SCALE),
+            drift_scale: None,
+            weighting: Weighting::Model(model::Model::default()),
+            dedrift: true,
         }
     }
 }
@@ -260,18 +276,43 @@ fn check_subject(name: &str, rec: &Record, subject: &Subject, subject_path: &Pat
     Ok(())
 }
 
-/// Reference and optimum per axis, solve time (ms) and L-BFGS iterations per axis.
-pub type Solved = ([Vec<f64>; 3], [Vec<f64>; 3], f64, Option<[u64; 3]>);
+/// One solved task.
+pub struct Solved {
+    /// Reference per axis.
+    pub reference: [Vec<f64>; 3],
+    /// Optimum per axis.
+    pub opt: [Vec<f64>; 3],
+    /// Solve time (reference, weights, assembly, factorisation, solves), ms.
+    pub ms: f64,
+    /// L-BFGS iterations per axis.
+    pub iters: Option<[u64; 3]>,
+    /// The cost (summed over axes) of the ZUPT estimate and of the optimum.
+    pub cost_zupt: f64,
+    pub cost_opt: f64,
+}
 
-/// Solve one task: the reference and the optimum (per axis), with solve time and report.
-pub fn solve_task(d: &TaskData, subject: &Subject, cfg: &Config) -> Result<Solved> {
+/// The per-axis problems and ZUPT targets of a task under `cfg` (the reference is shared).
+pub fn problems(d: &TaskData, cfg: &Config) -> (Vec<Problem>, [Vec<f64>; 3]) {
     let n = d.t.len();
-    let start = Instant::now();
-    let refp = reference::reference(&d.t, &d.phases, subject);
-    let r: [Vec<f64>; 3] = std::array::from_fn(|a| refp.iter().map(|p| p[a]).collect());
-    let pbs: Vec<Problem> = match cfg.drift_scale {
-        None => vec![Problem::new(n, d.h, d.phases, &cfg.terms, cfg.ends.constraints(n))],
-        Some(s) => (0..3)
+    let dynamic = model::dynamic_mask(n, &d.phases);
+    let targets: [Vec<f64>; 3] = std::array::from_fn(|a| {
+        if cfg.dedrift { model::dedrift(&d.t, &dynamic, &d.est[a]) } else { d.est[a].clone() }
+    });
+    let base = || Problem::new(n, d.h, d.phases, &cfg.terms, cfg.ends.constraints(n));
+    let pbs = match (cfg.weighting, cfg.drift_scale) {
+        (Weighting::Model(m), _) => {
+            let rf = m.reference_factors(d.h, &dynamic);
+            (0..3)
+                .map(|a| {
+                    let mut pb = base();
+                    pb.scale_rows(Kind::Reference, &rf);
+                    pb.scale_rows(Kind::ZuptVelocity, &m.velocity_factors(&d.t, &dynamic, &d.est[a]));
+                    pb
+                })
+                .collect()
+        }
+        (Weighting::Fixed, None) => vec![base()],
+        (Weighting::Fixed, Some(s)) => (0..3)
             .map(|a| {
                 let f = s * s / (s * s + drift_mismatch(d, a));
                 let terms: Vec<Term> = cfg
@@ -289,9 +330,18 @@ pub fn solve_task(d: &TaskData, subject: &Subject, cfg: &Config) -> Result<Solve
             })
             .collect(),
     };
+    (pbs, targets)
+}
+
+/// Solve one task: the reference and the optimum (per axis), with solve time and costs.
+pub fn solve_task(d: &TaskData, subject: &Subject, cfg: &Config) -> Result<Solved> {
+    let start = Instant::now();
+    let refp = reference::reference(&d.t, &d.phases, subject);
+    let r: [Vec<f64>; 3] = std::array::from_fn(|a| refp.iter().map(|p| p[a]).collect());
+    let (pbs, z) = problems(d, cfg);
     let pick = |a: usize| &pbs[a.min(pbs.len() - 1)];
     let problems = [pick(0), pick(1), pick(2)];
-    let targets = [(&r[0][..], &d.est[0][..]), (&r[1][..], &d.est[1][..]), (&r[2][..], &d.est[2][..])];
+    let targets = [(&r[0][..], &z[0][..]), (&r[1][..], &z[1][..]), (&r[2][..], &z[2][..])];
     let (opt, iters) = match cfg.solver {
         Solver::Exact => (exact::solve_axes(problems, targets)?, None),
         Solver::Lbfgs => {
@@ -301,7 +351,9 @@ pub fn solve_task(d: &TaskData, subject: &Subject, cfg: &Config) -> Result<Solve
         }
     };
     let ms = start.elapsed().as_secs_f64() * 1e3;
-    Ok((r, opt, ms, iters))
+    let cost_zupt = (0..3).map(|a| problems[a].cost(&d.est[a], &r[a], &z[a])).sum();
+    let cost_opt = (0..3).map(|a| problems[a].cost(&opt[a], &r[a], &z[a])).sum();
+    Ok(Solved { reference: r, opt, ms, iters, cost_zupt, cost_opt })
 }
 
 /// `trajopt run`: add `pos_mj` and `pos_opt` to every task sample.
@@ -344,13 +396,12 @@ pub fn run(input: Option<&Path>, subject_path: &Path, cfg: &Config, report: Opti
                     rep.skipped = Some(why);
                 }
                 Ok(d) => {
-                    let (r, opt, ms, iters) = solve_task(&d, &subject, cfg)?;
-                    let pb =
-                        Problem::new(d.t.len(), d.h, d.phases, &cfg.terms, cfg.ends.constraints(d.t.len()));
-                    rep.cost_zupt = Some((0..3).map(|a| pb.cost(&d.est[a], &r[a], &d.est[a])).sum());
-                    rep.cost_opt = Some((0..3).map(|a| pb.cost(&opt[a], &r[a], &d.est[a])).sum());
-                    rep.solve_ms = Some(ms);
-                    rep.lbfgs_iters = iters;
+                    let sol = solve_task(&d, &subject, cfg)?;
+                    rep.cost_zupt = Some(sol.cost_zupt);
+                    rep.cost_opt = Some(sol.cost_opt);
+                    rep.solve_ms = Some(sol.ms);
+                    rep.lbfgs_iters = sol.iters;
+                    let (r, opt) = (&sol.reference, &sol.opt);
                     for (i, rec) in recs.iter_mut().enumerate() {
                         rec.set(schema::POS_MJ, &[r[0][i], r[1][i], r[2][i]]);
                         rec.set(schema::POS_OPT, &[opt[0][i], opt[1][i], opt[2][i]]);
@@ -368,7 +419,16 @@ pub fn run(input: Option<&Path>, subject_path: &Path, cfg: &Config, report: Opti
     )?;
     w.flush()?;
     if let Some(p) = report {
-        cli::write_json(p, &serde_json::json!({ "solver": cfg.solver, "ends": cfg.ends, "tasks": reports }))?;
+        cli::write_json(
+            p,
+            &serde_json::json!({
+                "solver": cfg.solver,
+                "ends": cfg.ends,
+                "weighting": cfg.weighting,
+                "dedrift": cfg.dedrift,
+                "tasks": reports
+            }),
+        )?;
     }
     Ok(())
 }

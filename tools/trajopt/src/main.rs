@@ -6,7 +6,8 @@ use std::process::ExitCode;
 
 use clap::{Args as ClapArgs, Parser, Subcommand, ValueEnum};
 use imutraj::trajopt::costs::{Ends, Kind, Norm, Term};
-use imutraj::trajopt::{self, Config, Solver, harness};
+use imutraj::trajopt::model::Model;
+use imutraj::trajopt::{self, Config, Solver, Weighting, harness};
 
 /// Refine the ZUPT trajectory of every drinking task: minimum-jerk reference from three body
 /// measurements, then an exact (or L-BFGS) minimisation of symmetry, smoothness and distance
@@ -115,9 +116,29 @@ struct RunArgs {
     /// Minimiser: exact (quadratic form, direct solve) or lbfgs.
     #[arg(long, value_enum, default_value = "exact")]
     solver: SolverArg,
-    /// End constraint: closed (ends where it started), pinned (starts and ends at 0), free.
-    #[arg(long, value_enum, default_value = "closed")]
+    /// End constraint: pinned (starts at the task-frame origin and ends where it started),
+    /// closed (ends where it started, start free), free.
+    #[arg(long, value_enum, default_value = "pinned")]
     ends: EndsArg,
+    /// Weighting of the reference and ZUPT-velocity terms along the task: model (error
+    /// model: level priors and drift variance; their --w-… are multipliers) or fixed (h × weight).
+    #[arg(long, value_enum, default_value = "model")]
+    weighting: WeightingArg,
+    /// Error model: σ of a static level of the reference, m.
+    #[arg(long, default_value_t = Model::default().level_sd)]
+    level_sd: f64,
+    /// Error model: σ of the reference over a dynamic phase, m.
+    #[arg(long, default_value_t = Model::default().transition_sd)]
+    transition_sd: f64,
+    /// Error model: σ of the velocity of a hand at rest, m/s.
+    #[arg(long, default_value_t = Model::default().still_sd)]
+    still_sd: f64,
+    /// Error model: precision scale of the ZUPT tie (2 = Brownian-bridge drift).
+    #[arg(long, default_value_t = Model::default().zupt_gain)]
+    zupt_gain: f64,
+    /// Keep the ZUPT's velocity drift (do not remove it linearly over each interval).
+    #[arg(long)]
+    no_dedrift: bool,
     /// Weight of the per-phase symmetry (thesis eq. 3.1), 1/(m²·s).
     #[arg(long, default_value_t = trajopt::default_weight(Kind::Symmetry))]
     w_symmetry: f64,
@@ -145,9 +166,10 @@ struct RunArgs {
     /// Terms to take in L1 (|r|) instead of L2, comma-separated (needs --solver lbfgs).
     #[arg(long, value_delimiter = ',', value_enum)]
     l1: Vec<TermArg>,
-    /// Drift-weighted tie, m: scale the ZUPT terms of an axis by s²/(s² + e²), e² the mean
-    /// square of the ZUPT's closure and bottle-return mismatches there; 0 = fixed weights.
-    #[arg(long, default_value_t = trajopt::DEFAULT_DRIFT_SCALE)]
+    /// Drift-weighted tie (with --weighting fixed), m: scale the ZUPT terms of an axis by
+    /// s²/(s² + e²), e² the mean square of the ZUPT's closure and bottle-return mismatches
+    /// there; 0 = off.
+    #[arg(long, default_value_t = 0.0)]
     drift_scale: f64,
     /// Field with the estimate to refine.
     #[arg(long, default_value = "pos_zupt")]
@@ -173,6 +195,11 @@ enum EndsArg {
     Closed,
     Pinned,
     Free,
+}
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum WeightingArg {
+    Model,
+    Fixed,
 }
 #[derive(Clone, Copy, ValueEnum)]
 enum NormArg {
@@ -238,7 +265,35 @@ fn config(a: &RunArgs) -> Result<Config, imutraj::Error> {
     if !(a.drift_scale.is_finite() && a.drift_scale >= 0.0) {
         return Err(imutraj::Error::usage("--drift-scale must be a finite number ≥ 0"));
     }
+    if a.drift_scale > 0.0 && a.weighting == WeightingArg::Model {
+        return Err(imutraj::Error::usage(
+            "--drift-scale weights a fixed tie; it needs --weighting fixed (the error model estimates the drift itself)",
+        ));
+    }
     cfg.drift_scale = (a.drift_scale > 0.0).then_some(a.drift_scale);
+    cfg.dedrift = !a.no_dedrift;
+    cfg.weighting = match a.weighting {
+        WeightingArg::Fixed => Weighting::Fixed,
+        WeightingArg::Model => {
+            for (name, v) in [
+                ("--level-sd", a.level_sd),
+                ("--transition-sd", a.transition_sd),
+                ("--still-sd", a.still_sd),
+                ("--zupt-gain", a.zupt_gain),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(imutraj::Error::usage(format!("{name} must be a finite number > 0")));
+                }
+            }
+            Weighting::Model(Model {
+                level_sd: a.level_sd,
+                transition_sd: a.transition_sd,
+                still_sd: a.still_sd,
+                zupt_gain: a.zupt_gain,
+                ..Model::default()
+            })
+        }
+    };
     Ok(cfg)
 }
 
