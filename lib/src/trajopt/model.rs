@@ -236,12 +236,16 @@ mod tests {
         let zd = dedrift(&t, &d, &z);
         let worst = z.iter().zip(&zd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-12, "{worst}");
-        // The same movement ending a step later, inside the next rest (a segmentation that
-        // cut it early), is de-drifted by less than its last step's share.
+        // The limit of the method: the same movement ending a step later, inside the next
+        // rest (a segmentation that cut it early), still moves at the last moving sample, and
+        // that velocity r = 2 Δz/Δt is taken for drift: the displacement loses the ramp's
+        // integral r (t_r − t_a)/2 plus the half step r Δt/2 (2.8 cm here, 9 % of 0.3 m).
         let z2: Vec<f64> = t.iter().map(|&ti| 0.3 * s((ti - 0.3) / 1.0)).collect();
         let zd2 = dedrift(&t, &d, &z2);
-        let moved = (zd2[19] - z2[19]).abs();
-        assert!(moved > 1e-4 && moved < 0.02, "{moved}");
+        let r = 2.0 * 0.3 * (1.0 - s(0.9)) / 0.1;
+        let want = r * (1.0 + 0.1) / 2.0;
+        let moved = z2[19] - zd2[19];
+        assert!((moved - want).abs() < 1e-12, "{moved} vs {want}");
     }
 
     #[test]
