@@ -306,7 +306,8 @@ pub fn problems(d: &TaskData, cfg: &Config) -> (Vec<Problem>, [Vec<f64>; 3]) {
                 .map(|a| {
                     let mut pb = base();
                     pb.scale_rows(Kind::Reference, &rf);
-                    pb.scale_rows(Kind::ZuptVelocity, &m.velocity_factors(&d.t, &dynamic, &d.est[a]));
+                    let vf = m.velocity_factors(&d.t, &d.phases, &dynamic, &d.est[a], &targets[a]);
+                    pb.scale_rows(Kind::ZuptVelocity, &vf);
                     pb
                 })
                 .collect()

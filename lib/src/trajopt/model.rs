@@ -155,22 +155,44 @@ impl Model {
         f
     }
 
-    /// Estimated drift intensity q (m²/s³) of one axis: Σ r² / Σ T + q_floor.
-    pub fn drift_intensity(&self, t: &[f64], ivs: &[Interval]) -> f64 {
+    /// Estimated drift intensity q (m²/s³) of one axis, from two kinds of evidence (moment
+    /// estimators, added): the drifts r at the ZUPT resets, `Σ r² / Σ (t_e − t_a)`, and the
+    /// two position invariants of the tied estimate `zd` — it should end where it started
+    /// (phases 1–4) and put the bottle back where it took it (phases 2–3) — whose mismatch m
+    /// has the variance `q Σ T_k³/12 + σ_L²` under the bridge model (T_k the phases'
+    /// durations): `max(0, m² − σ_L²) / (Σ T_k³/12)`, averaged over the two. The second kind
+    /// still sees the drift of a ZUPT that was de-drifted upstream (r ≈ 0). Plus `q_floor`.
+    pub fn drift_intensity(&self, t: &[f64], ph: &Phases, ivs: &[Interval], zd: &[f64]) -> f64 {
         let (mut num, mut den) = (0.0, 0.0);
         for iv in ivs {
             num += iv.r * iv.r;
             den += t[iv.e] - t[iv.a];
         }
-        (if den > 0.0 { num / den } else { 0.0 }) + self.q_floor
+        let q_r = if den > 0.0 { num / den } else { 0.0 };
+        let n = t.len();
+        let dur = |k: usize| t[(ph.off[k] + 1).min(n - 1)] - t[ph.on[k].saturating_sub(1)];
+        let cube = |ks: &[usize]| ks.iter().map(|&k| dur(k).powi(3) / 12.0).sum::<f64>();
+        let l2 = self.level_sd * self.level_sd;
+        let est = |m: f64, c: f64| if c > 0.0 { (m * m - l2).max(0.0) / c } else { 0.0 };
+        let closure = est(zd[n - 1] - zd[0], cube(&[0, 1, 2, 3]));
+        let bottle = est(zd[ph.off[2]] - zd[ph.off[0]], cube(&[1, 2]));
+        q_r + 0.5 * (closure + bottle) + self.q_floor
     }
 
-    /// Per-step factor of the ZUPT-velocity rows (step i joins samples i and i+1).
-    pub fn velocity_factors(&self, t: &[f64], dynamic: &[bool], z: &[f64]) -> Vec<f64> {
+    /// Per-step factor of the ZUPT-velocity rows (step i joins samples i and i+1): `z` the
+    /// ZUPT estimate as given (its resets show the drift), `zd` the estimate that is tied to.
+    pub fn velocity_factors(
+        &self,
+        t: &[f64],
+        ph: &Phases,
+        dynamic: &[bool],
+        z: &[f64],
+        zd: &[f64],
+    ) -> Vec<f64> {
         let n = t.len();
         let mut var = vec![self.still_sd * self.still_sd; n.saturating_sub(1)];
         let ivs = intervals(t, dynamic, z);
-        let q = self.drift_intensity(t, &ivs);
+        let q = self.drift_intensity(t, ph, &ivs, zd);
         for iv in &ivs {
             let end = (iv.e + 1).min(n - 1);
             let span = t[end] - t[iv.a];
@@ -270,7 +292,10 @@ mod tests {
         for zi in z.iter_mut().skip(13) {
             *zi = 0.005;
         }
-        let f = m.velocity_factors(&t, &d, &z);
+        // Phases inside the interval; z returns to 0 and the bottle level is kept, so only
+        // the resets' drift counts.
+        let ph = Phases { on: [3, 5, 7, 9], off: [4, 6, 8, 12] };
+        let f = m.velocity_factors(&t, &ph, &d, &z, &vec![0.0; 20]);
         let still = 2.0 / (0.003f64 * 0.003);
         assert!((f[0] - still).abs() < 1e-6 * still);
         assert!((f[15] - still).abs() < 1e-6 * still);
