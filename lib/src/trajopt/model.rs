@@ -226,7 +226,7 @@ mod tests {
         // trapezoid as the zupt tool does; the de-drifted estimate must be flat (0).
         let (t, d) = labels();
         let b = 0.4;
-        let mut v = vec![0.0; 20];
+        let mut v = [0.0; 20];
         for i in 3..=12 {
             v[i] = b * (t[i] - t[2]);
         }
@@ -295,7 +295,7 @@ mod tests {
         // Phases inside the interval; z returns to 0 and the bottle level is kept, so only
         // the resets' drift counts.
         let ph = Phases { on: [3, 5, 7, 9], off: [4, 6, 8, 12] };
-        let f = m.velocity_factors(&t, &ph, &d, &z, &vec![0.0; 20]);
+        let f = m.velocity_factors(&t, &ph, &d, &z, &[0.0; 20]);
         let still = 2.0 / (0.003f64 * 0.003);
         assert!((f[0] - still).abs() < 1e-6 * still);
         assert!((f[15] - still).abs() < 1e-6 * still);
