@@ -35,7 +35,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { max_iters: 3000, memory: 10, eps_rel: 1e-3, tol_grad_rel: 1e-9 }
+        Options { max_iters: 20_000, memory: 10, eps_rel: 1e-3, tol_grad_rel: 1e-9 }
     }
 }
 

@@ -175,7 +175,7 @@ struct RunArgs {
     #[arg(long, default_value = "pos_zupt")]
     field: String,
     /// L-BFGS: hard cap on iterations per axis.
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = 20_000)]
     max_iters: u64,
     /// Write a per-task JSON report (solve time, costs, skipped tasks) here.
     #[arg(long)]
