@@ -17,8 +17,8 @@
 //!   would; a constant acceleration bias is removed exactly).
 //! - **Drift variance growing inside each interval.** The remaining velocity error is a
 //!   Brownian bridge of intensity q (m²/s³), variance `q T τ(1 − τ)` at the fraction τ of
-//!   the interval, estimated per task and axis from the drifts r themselves:
-//!   `q = Σ r² / Σ T + q_floor`. Static steps have the variance `still_sd²` (how still a
+//!   the interval, estimated per task and axis from the drifts r and from the closure and
+//!   bottle-return mismatches (`Model::drift_intensity`). Static steps have the variance `still_sd²` (how still a
 //!   hand holds). The tie on each step gets the weight `zupt_gain / variance`: for a bridge,
 //!   `zupt_gain` = 2 makes the tie's precision on a phase's displacement equal to the
 //!   bridge's (∫ of a bridge over T has the variance q T³ / 12).
