@@ -15,3 +15,12 @@ trajopt-validate: build
 	done
 	@rm -rf $(TRAJOPT_VAL)/model; $(RELEASE)/trajopt synth --out $(TRAJOPT_VAL)/model --seed 2 --shape model
 	@echo "== trajopt: shape model (information)"; scripts/trajopt_validate.sh $(TRAJOPT_VAL)/model | tail -5 || true
+
+# trajopt on the chapter-3 cohort's stored zupt.ndjson (after `make chapter3`), per subject
+# and overall; exits 1 unless pos_opt beats pos_zupt and pos_mj everywhere. Extra trajopt
+# flags: make trajopt-chapter3 TRAJOPT_FLAGS="--level-sd 0.02". Tuning cohort: CH3 dir of
+# `make chapter3 CH3=results/trajopt/tmp/ch3_seed2 CH3_SEED=2`.
+.PHONY: trajopt-chapter3
+TRAJOPT_CH3 ?= results/chapter3
+trajopt-chapter3: build
+	@scripts/trajopt_validate.sh --chapter3 $(TRAJOPT_CH3) $(TRAJOPT_FLAGS) | tail -6
