@@ -95,6 +95,24 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
 }
 
 /// Write a JSON report, pretty-printed with a final newline; same value, same bytes.
+/// Run a stream filter: `input` (`None` = stdin) through `process` to stdout, then its
+/// report to `report` when one is asked for (a failed run writes no report).
+pub fn filter<T: Serialize>(
+    input: Option<&Path>,
+    report: Option<&Path>,
+    process: impl FnOnce(
+        &mut Reader<Box<dyn BufRead>>,
+        Writer<BufWriter<std::io::StdoutLock<'static>>>,
+    ) -> Result<T>,
+) -> Result<()> {
+    let mut reader = reader(input)?;
+    let rep = process(&mut reader, stdout_writer())?;
+    if let Some(path) = report {
+        write_json(path, &rep)?;
+    }
+    Ok(())
+}
+
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
     let name = path.display().to_string();
     let mut text = serde_json::to_string_pretty(value).map_err(|e| Error::data(e.to_string()))?;

@@ -55,12 +55,7 @@ pub struct FixedReport {
 }
 
 pub fn run(input: Option<&Path>, opt: &FixedOptions) -> Result<()> {
-    let mut reader = cli::reader(input)?;
-    let report = process(&mut reader, cli::stdout_writer(), opt)?;
-    if let Some(path) = &opt.report {
-        cli::write_json(path, &report)?;
-    }
-    Ok(())
+    cli::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt))
 }
 
 fn acc_of(reader: &Reader<impl std::io::BufRead>, rec: &Record) -> Result<[f64; 3]> {

@@ -277,11 +277,8 @@ pub fn auto_points(norm: Vec<f64>, dt: f64, end_level: f64) -> Result<Template, 
             pts.len()
         ));
     }
-    let n = pts.len() as f64;
-    let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
-    let sigma = -sxy / sxx;
+    let sigma =
+        line_fit(pts.iter().map(|p| p.0), pts.iter().map(|p| p.1)).map_or(f64::NAN, |(_, slope)| -slope);
     if !(sigma.is_finite() && sigma > 0.0) {
         return Err("the template's collision does not decay (fitted rate ≤ 0): give --end".into());
     }

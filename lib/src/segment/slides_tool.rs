@@ -89,14 +89,16 @@ pub fn run(input: Option<&Path>, opt: &SlideOptions) -> Result<()> {
     }
     let dt = uniform_step(&t).map_err(|(i, m)| Error::data_at(&name, recs[i].line_no, m))?;
     let seg = segment(&x, dt, &opt.params).map_err(|m| Error::data_in(&name, m))?;
+    // The report borrows the records; it is made first so they can be written by value.
+    let rep = opt.report.as_ref().map(|_| report(&recs, &t, &seg, opt, dt));
     let mut out = cli::stdout_writer();
-    write_labelled(recs.iter(), &seg, &mut out)?;
+    write_labelled(recs, &seg, &mut out)?;
     out.flush()?;
     if let Some(path) = &opt.template {
         write_template(path, &seg)?;
     }
-    if let Some(path) = &opt.report {
-        cli::write_json(path, &report(&recs, &t, &seg, opt, dt))?;
+    if let (Some(path), Some(rep)) = (&opt.report, rep) {
+        cli::write_json(path, &rep)?;
     }
     Ok(())
 }
@@ -125,22 +127,19 @@ fn uniform_step(t: &[f64]) -> std::result::Result<f64, (usize, String)> {
     Ok(dt)
 }
 
-fn write_labelled<'a, W: std::io::Write>(
-    recs: impl Iterator<Item = &'a Record>,
+fn write_labelled<W: std::io::Write>(
+    recs: Vec<Record>,
     seg: &SlideSegmentation,
     out: &mut Writer<W>,
 ) -> Result<()> {
     let mut next = seg.slides.iter().peekable();
-    let mut num = String::new();
-    for (i, rec) in recs.enumerate() {
+    for (i, mut rec) in recs.into_iter().enumerate() {
         while next.peek().is_some_and(|s| s.end < i) {
             next.next();
         }
-        let mut rec = rec.clone();
         match next.peek() {
             Some(s) if s.start <= i => {
-                num.clear();
-                num.push_str(&s.slide.to_string());
+                let num = s.slide.to_string();
                 rec.set_raw(schema::MOVING, "true");
                 rec.set_raw(schema::MOVEMENT, &num);
                 rec.set_raw(schema::TASK, &num);

@@ -212,11 +212,12 @@ pub fn write_recording(rec: &Recording) -> Result<Written> {
         let dt = 1.0 / s.rate_hz;
         let mut b_g = s.gyr.bias;
         let rw = s.gyr_bias_rw * dt.sqrt();
+        // Half a sample interval on the mocap clock (the integrating sensor's window).
+        let half_interval = 0.5 * (rec.clock.to_mocap(dt) - rec.clock.to_mocap(0.0));
         for k in 0..count {
             let t_imu = k as f64 / s.rate_hz;
             let tm = rec.clock.to_mocap(t_imu);
-            let (kin, f, omega) =
-                interval_mean(rec.traj, tm, 0.5 * rec.clock.to_mocap(dt) - 0.5 * rec.clock.to_mocap(0.0));
+            let (kin, f, omega) = interval_mean(rec.traj, tm, half_interval);
             let m_true = kin.q.inverse() * s.field_lab;
             let (na, ng, nm) = if s.noise == sensor::Noise::None {
                 (Vector3::zeros(), Vector3::zeros(), Vector3::zeros())

@@ -298,13 +298,7 @@ impl<W: std::io::Write> Run<'_, W> {
 
 /// Run `zupt` on a stream: `input` (`None` = stdin) to stdout, report to `--report`.
 pub fn run(input: Option<&Path>, opt: &Options) -> Result<()> {
-    opt.check()?;
-    let mut reader = cli::reader(input)?;
-    let report = process(&mut reader, cli::stdout_writer(), opt)?;
-    if let Some(path) = &opt.report {
-        cli::write_json(path, &report)?;
-    }
-    Ok(())
+    cli::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt))
 }
 
 /// The body of [`run`] on any reader and writer; returns the report.

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, pe, range, render, tick};
+use super::{Figure, PALETTE, legend, pe, range, render, tick};
 use crate::error::{Error, Result};
 use crate::score::errors::{Label, Method, TaskRow};
 
@@ -207,14 +207,7 @@ impl Figure for ErrorBoxes {
                     .map_err(pe)?;
             }
             if a == 0 && nm > 1 {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 16))
-                    .draw()
-                    .map_err(pe)?;
+                legend(&mut chart, SeriesLabelPosition::UpperRight, 16)?;
             }
         }
         Ok(())

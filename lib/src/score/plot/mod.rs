@@ -79,6 +79,26 @@ pub(crate) fn pe<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// The legend box of every figure: white, framed, sans-serif of `font_px`, at `pos`.
+pub(crate) fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    pos: SeriesLabelPosition,
+    font_px: u32,
+) -> std::result::Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font_px))
+        .draw()
+        .map_err(pe)
+}
+
 /// Tick label: at most 3 decimals, trailing zeros trimmed, never `-0`.
 pub(crate) fn tick(v: &f64) -> String {
     let s = format!("{v:.3}");

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, REF_COLOR, pe, range, render, tick};
+use super::{Figure, PALETTE, REF_COLOR, legend, pe, range, render, tick};
 use crate::cli;
 use crate::error::{Error, Result};
 
@@ -143,14 +143,7 @@ impl Figure for SlidesFigure {
                     labelled[which] = true;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(pe)?;
+            legend(&mut chart, SeriesLabelPosition::LowerRight, 15)?;
         }
         Ok(())
     }
@@ -253,14 +246,7 @@ impl Figure for TemplateFigure {
                 .label(format!("{name} ({tp:.3} s)"))
                 .legend(move |(x, y)| Circle::new((x + 12, y), 5, st.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .draw()
-            .map_err(pe)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 16)?;
         Ok(())
     }
 }

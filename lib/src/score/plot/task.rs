@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, REF_COLOR, pe, range, render, tick};
+use super::{Figure, PALETTE, REF_COLOR, legend, pe, range, render, tick};
 use crate::cli;
 use crate::error::{Error, Result};
 use crate::score::errors::{Label, Method};
@@ -179,14 +179,7 @@ impl Figure for AxesFigure {
                 }
             }
             if k == 0 {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperLeft)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 16))
-                    .draw()
-                    .map_err(pe)?;
+                legend(&mut chart, SeriesLabelPosition::UpperLeft, 16)?;
             }
         }
         Ok(())
