@@ -49,11 +49,21 @@ struct Field {
 #[derive(Debug, Clone, Default)]
 pub struct Record {
     line: String,
-    own: String,
+    /// Text of the values (and escaped keys) set by the tool; always UTF-8 (serde_json
+    /// output or `&str`), kept as bytes so a `set` appends without re-validating it.
+    own: Vec<u8>,
     fields: Vec<Field>,
     /// 1-based line number in the input it was read from (0 for records made by a tool).
     pub line_no: usize,
     modified: bool,
+    /// Fields that came from the line (the first `n_line` of `fields`).
+    n_line: usize,
+    /// The line is `{"k":v,...}` with no whitespace between its top-level tokens and no
+    /// escaped key: rebuilding it from its fields gives the same bytes.
+    compact: bool,
+    /// A field of the line was replaced or a field removed (otherwise new fields were only
+    /// appended and the line can be written as it is up to its closing brace).
+    replaced: bool,
 }
 
 /// Map key that borrows from the line when it has no escape sequences.
@@ -119,6 +129,232 @@ fn offset_in(outer: &str, inner: &str) -> Range<usize> {
     start..start + inner.len()
 }
 
+/// The fast path of [`Record::parse`]: a strict scanner for the usual shape of a record, a
+/// JSON object whose keys have no escape sequence. It accepts only text that serde_json
+/// accepts too, with the same fields; anything else (escapes, deep nesting, long numbers,
+/// duplicate keys, invalid JSON) returns `None` and serde_json parses the line, so every
+/// error message stays serde_json's.
+mod scan {
+    use super::{Field, Text};
+
+    /// Deepest nesting the scanner follows (serde_json allows 128; deeper goes to it).
+    const MAX_DEPTH: usize = 32;
+    /// Longest number token the scanner takes (longer ones may be out of range).
+    const MAX_NUMBER: usize = 40;
+
+    struct S<'a> {
+        b: &'a [u8],
+        i: usize,
+    }
+
+    fn is_ws(c: u8) -> bool {
+        matches!(c, b' ' | b'\t' | b'\n' | b'\r')
+    }
+
+    impl S<'_> {
+        fn peek(&self) -> Option<u8> {
+            self.b.get(self.i).copied()
+        }
+        /// Skip whitespace; whether there was any.
+        fn ws(&mut self) -> bool {
+            let s = self.i;
+            while self.peek().is_some_and(is_ws) {
+                self.i += 1;
+            }
+            self.i > s
+        }
+        fn eat(&mut self, c: u8) -> Option<()> {
+            (self.peek() == Some(c)).then(|| self.i += 1)
+        }
+        /// A string without escapes or control characters; the range of its contents.
+        fn string(&mut self) -> Option<(usize, usize)> {
+            self.eat(b'"')?;
+            let s = self.i;
+            loop {
+                match self.peek()? {
+                    b'"' => {
+                        self.i += 1;
+                        return Some((s, self.i - 1));
+                    }
+                    b'\\' => return None,
+                    c if c < 0x20 => return None,
+                    _ => self.i += 1,
+                }
+            }
+        }
+        fn digits(&mut self) -> usize {
+            let s = self.i;
+            while self.peek().is_some_and(|c| c.is_ascii_digit()) {
+                self.i += 1;
+            }
+            self.i - s
+        }
+        fn number(&mut self) -> Option<()> {
+            let s = self.i;
+            let _ = self.eat(b'-');
+            match self.peek()? {
+                b'0' => self.i += 1,
+                b'1'..=b'9' => {
+                    self.digits();
+                }
+                _ => return None,
+            }
+            if self.eat(b'.').is_some() && self.digits() == 0 {
+                return None;
+            }
+            if matches!(self.peek(), Some(b'e' | b'E')) {
+                self.i += 1;
+                if matches!(self.peek(), Some(b'+' | b'-')) {
+                    self.i += 1;
+                }
+                if !(1..=2).contains(&self.digits()) {
+                    return None;
+                }
+            }
+            (self.i - s <= MAX_NUMBER).then_some(())
+        }
+        fn literal(&mut self, w: &[u8]) -> Option<()> {
+            self.b.get(self.i..self.i + w.len()).filter(|x| *x == w)?;
+            self.i += w.len();
+            Some(())
+        }
+        fn value(&mut self, depth: usize) -> Option<()> {
+            match self.peek()? {
+                b'"' => self.string().map(|_| ()),
+                b'{' => {
+                    if depth >= MAX_DEPTH {
+                        return None;
+                    }
+                    self.i += 1;
+                    self.ws();
+                    if self.eat(b'}').is_some() {
+                        return Some(());
+                    }
+                    loop {
+                        self.string()?;
+                        self.ws();
+                        self.eat(b':')?;
+                        self.ws();
+                        self.value(depth + 1)?;
+                        self.ws();
+                        match self.peek()? {
+                            b',' => {
+                                self.i += 1;
+                                self.ws();
+                            }
+                            b'}' => {
+                                self.i += 1;
+                                return Some(());
+                            }
+                            _ => return None,
+                        }
+                    }
+                }
+                b'[' => {
+                    if depth >= MAX_DEPTH {
+                        return None;
+                    }
+                    self.i += 1;
+                    self.ws();
+                    if self.eat(b']').is_some() {
+                        return Some(());
+                    }
+                    loop {
+                        self.value(depth + 1)?;
+                        self.ws();
+                        match self.peek()? {
+                            b',' => {
+                                self.i += 1;
+                                self.ws();
+                            }
+                            b']' => {
+                                self.i += 1;
+                                return Some(());
+                            }
+                            _ => return None,
+                        }
+                    }
+                }
+                b't' => self.literal(b"true"),
+                b'f' => self.literal(b"false"),
+                b'n' => self.literal(b"null"),
+                _ => self.number(),
+            }
+        }
+    }
+
+    /// Fields of a one-line JSON object, and whether it is compact (no whitespace between
+    /// its top-level tokens). `None`: let serde_json parse it.
+    pub(super) fn object(line: &str, fields: &mut Vec<Field>) -> Option<bool> {
+        let mut s = S { b: line.as_bytes(), i: 0 };
+        s.ws();
+        s.eat(b'{')?;
+        let mut compact = !s.ws();
+        if s.eat(b'}').is_none() {
+            loop {
+                let (k0, k1) = s.string()?;
+                let key = &s.b[k0..k1];
+                if fields.iter().any(|f| match &f.key {
+                    Text::Line(r) => s.b.get(r.clone()) == Some(key),
+                    _ => true,
+                }) {
+                    return None;
+                }
+                compact &= !s.ws();
+                s.eat(b':')?;
+                compact &= !s.ws();
+                let v0 = s.i;
+                s.value(0)?;
+                fields.push(Field {
+                    key: Text::Line(k0..k1),
+                    key_is_json: false,
+                    value: Text::Line(v0..s.i),
+                });
+                compact &= !s.ws();
+                match s.peek()? {
+                    b',' => {
+                        s.i += 1;
+                        compact &= !s.ws();
+                    }
+                    b'}' => {
+                        s.i += 1;
+                        break;
+                    }
+                    _ => return None,
+                }
+            }
+        }
+        s.ws();
+        (s.i == s.b.len()).then_some(compact)
+    }
+}
+
+/// JSON whitespace (inside arrays of numbers).
+const WS: &[char] = &[' ', '\t', '\n', '\r'];
+
+/// A JSON number token (already validated as JSON) as `f64`, when finite. `str::parse`
+/// rounds correctly, as serde_json with `float_roundtrip` does, and an integer token gives
+/// the same value as serde_json's integer-then-`as f64` path (exactly representable, or
+/// rounded to nearest either way); a non-finite result (out of range) goes to serde_json
+/// for its error message.
+fn num(raw: &str) -> Option<f64> {
+    match raw.as_bytes().first() {
+        Some(b'-' | b'0'..=b'9') => raw.parse::<f64>().ok().filter(|x| x.is_finite()),
+        _ => None,
+    }
+}
+
+/// `[n,n,…]` of exactly `N` JSON numbers.
+fn nums<const N: usize>(raw: &str) -> Option<[f64; N]> {
+    let inner = raw.strip_prefix('[')?.strip_suffix(']')?;
+    let mut it = inner.split(',');
+    let mut v = [0.0; N];
+    for x in v.iter_mut() {
+        *x = num(it.next()?.trim_matches(WS))?;
+    }
+    it.next().is_none().then_some(v)
+}
+
 impl Record {
     /// An empty record (a tool that creates samples rather than transforming them).
     pub fn new() -> Self {
@@ -128,8 +364,19 @@ impl Record {
     /// Parse one line (without its newline). The error message names what is wrong; the
     /// caller adds input and line.
     pub fn parse(line: String) -> std::result::Result<Record, String> {
-        let mut fields = Vec::new();
-        let mut own = String::new();
+        let mut fields = Vec::with_capacity(16);
+        if let Some(compact) = scan::object(&line, &mut fields) {
+            let n_line = fields.len();
+            return Ok(Record { line, fields, n_line, compact, ..Record::default() });
+        }
+        Self::parse_serde(line)
+    }
+
+    /// [`Record::parse`] through serde_json alone (the reference the scanner is tested
+    /// against, and the path of every line the scanner does not take).
+    fn parse_serde(line: String) -> std::result::Result<Record, String> {
+        let mut fields = Vec::with_capacity(16);
+        let mut own = Vec::new();
         {
             let entries: Entries = serde_json::from_str(&line).map_err(json_msg)?;
             for (k, raw) in entries.0 {
@@ -139,20 +386,32 @@ impl Record {
                     Key::Owned(s) => {
                         let start = own.len();
                         // Keep escaped text so it is written back as valid JSON.
-                        own.push_str(&serde_json::to_string(&s).map_err(|e| e.to_string())?);
+                        serde_json::to_writer(&mut own, &s).map_err(|e| e.to_string())?;
                         (Text::Own(start..own.len()), true)
                     }
                 };
                 fields.push(Field { key, key_is_json, value });
             }
         }
-        Ok(Record { line, own, fields, line_no: 0, modified: false })
+        let n_line = fields.len();
+        Ok(Record { line, own, fields, n_line, ..Record::default() })
+    }
+
+    fn bytes<'s>(&'s self, t: &'s Text) -> &'s [u8] {
+        match t {
+            Text::Line(r) => self.line.as_bytes().get(r.clone()).unwrap_or_default(),
+            Text::Own(r) => self.own.get(r.clone()).unwrap_or_default(),
+            Text::Static(s) => s.as_bytes(),
+        }
     }
 
     fn text<'s>(&'s self, t: &'s Text) -> &'s str {
         match t {
-            Text::Line(r) => &self.line[r.clone()],
-            Text::Own(r) => &self.own[r.clone()],
+            Text::Line(r) => self.line.get(r.clone()).unwrap_or_default(),
+            // `own` is only ever written with UTF-8 text.
+            Text::Own(r) => {
+                self.own.get(r.clone()).and_then(|b| std::str::from_utf8(b).ok()).unwrap_or_default()
+            }
             Text::Static(s) => s,
         }
     }
@@ -161,7 +420,7 @@ impl Record {
         if f.key_is_json {
             serde_json::from_str::<String>(self.text(&f.key)).is_ok_and(|k| k == key)
         } else {
-            self.text(&f.key) == key
+            self.bytes(&f.key) == key.as_bytes()
         }
     }
 
@@ -211,75 +470,154 @@ impl Record {
 
     /// Required finite number.
     pub fn f64(&self, key: &str) -> std::result::Result<f64, String> {
+        if let Some(x) = self.raw(key).and_then(num) {
+            return Ok(x);
+        }
         self.req::<f64>(key)
+    }
+
+    /// Optional integer (`None` when absent or null), as `get::<i64>`.
+    pub fn i64_opt(&self, key: &str) -> std::result::Result<Option<i64>, String> {
+        match self.raw(key) {
+            None | Some("null") => Ok(None),
+            // `-0` is a float to serde_json (an error for i64): only plain integers here.
+            Some(raw) if !raw.starts_with("-0") && raw.bytes().all(|c| c.is_ascii_digit() || c == b'-') => {
+                match raw.parse::<i64>() {
+                    Ok(v) => Ok(Some(v)),
+                    Err(_) => self.get::<i64>(key),
+                }
+            }
+            Some(_) => self.get::<i64>(key),
+        }
+    }
+
+    /// Optional boolean (`None` when absent or null), as `get::<bool>`.
+    pub fn bool_opt(&self, key: &str) -> std::result::Result<Option<bool>, String> {
+        match self.raw(key) {
+            None | Some("null") => Ok(None),
+            Some("true") => Ok(Some(true)),
+            Some("false") => Ok(Some(false)),
+            Some(_) => self.get::<bool>(key),
+        }
     }
 
     /// Required 3-vector.
     pub fn vec3(&self, key: &str) -> std::result::Result<[f64; 3], String> {
+        if let Some(v) = self.raw(key).and_then(nums::<3>) {
+            return Ok(v);
+        }
         self.req::<[f64; 3]>(key).map_err(|e| fix_len_msg(e, key, 3))
     }
 
     /// Optional 3-vector (`None` when absent or null).
     pub fn vec3_opt(&self, key: &str) -> std::result::Result<Option<[f64; 3]>, String> {
+        match self.raw(key) {
+            None | Some("null") => return Ok(None),
+            Some(raw) => {
+                if let Some(v) = nums::<3>(raw) {
+                    return Ok(Some(v));
+                }
+            }
+        }
         self.get::<[f64; 3]>(key).map_err(|e| fix_len_msg(e, key, 3))
     }
 
     /// Required quaternion `[w,x,y,z]`.
     pub fn quat(&self, key: &str) -> std::result::Result<[f64; 4], String> {
+        if let Some(v) = self.raw(key).and_then(nums::<4>) {
+            return Ok(v);
+        }
         self.req::<[f64; 4]>(key).map_err(|e| fix_len_msg(e, key, 4))
     }
 
     /// Optional quaternion `[w,x,y,z]`.
     pub fn quat_opt(&self, key: &str) -> std::result::Result<Option<[f64; 4]>, String> {
+        match self.raw(key) {
+            None | Some("null") => return Ok(None),
+            Some(raw) => {
+                if let Some(v) = nums::<4>(raw) {
+                    return Ok(Some(v));
+                }
+            }
+        }
         self.get::<[f64; 4]>(key).map_err(|e| fix_len_msg(e, key, 4))
+    }
+
+    fn put(&mut self, key: &'static str, value: Text) {
+        self.modified = true;
+        match self.find(key) {
+            Some(i) => {
+                self.replaced |= i < self.n_line;
+                self.fields[i].value = value;
+            }
+            None => self.fields.push(Field { key: Text::Static(key), key_is_json: false, value }),
+        }
     }
 
     /// Set (add or replace) a field. A replaced field keeps its position; a new one goes
     /// last. Non-finite floats serialise as `null` (unknown), never as invalid JSON.
     pub fn set<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) {
         let start = self.own.len();
-        // Writing into a String through serde_json cannot fail for our value types; if a
+        // Writing into a buffer through serde_json cannot fail for our value types; if a
         // custom Serialize impl fails we store null rather than panic.
-        let mut buf = std::mem::take(&mut self.own).into_bytes();
-        if serde_json::to_writer(&mut buf, value).is_err() {
-            buf.truncate(start);
-            buf.extend_from_slice(b"null");
+        if serde_json::to_writer(&mut self.own, value).is_err() {
+            self.own.truncate(start);
+            self.own.extend_from_slice(b"null");
         }
-        self.own = String::from_utf8(buf).unwrap_or_default();
-        let value = Text::Own(start..self.own.len());
-        self.modified = true;
-        match self.find(key) {
-            Some(i) => self.fields[i].value = value,
-            None => self.fields.push(Field { key: Text::Static(key), key_is_json: false, value }),
-        }
+        self.put(key, Text::Own(start..self.own.len()));
     }
 
     /// Set a field to raw JSON text that the caller guarantees is valid (e.g. copied from
     /// another record).
     pub fn set_raw(&mut self, key: &'static str, json: &str) {
         let start = self.own.len();
-        self.own.push_str(json);
-        let value = Text::Own(start..self.own.len());
-        self.modified = true;
-        match self.find(key) {
-            Some(i) => self.fields[i].value = value,
-            None => self.fields.push(Field { key: Text::Static(key), key_is_json: false, value }),
-        }
+        self.own.extend_from_slice(json.as_bytes());
+        self.put(key, Text::Own(start..self.own.len()));
     }
 
     /// Remove a field (for tools that own it and must not pass a stale value on).
     pub fn remove(&mut self, key: &str) {
         if let Some(i) = self.find(key) {
             self.fields.remove(i);
+            if i < self.n_line {
+                self.n_line -= 1;
+            }
             self.modified = true;
+            self.replaced = true;
         }
+    }
+
+    fn write_field(&self, f: &Field, out: &mut Vec<u8>) {
+        if f.key_is_json {
+            out.extend_from_slice(self.bytes(&f.key));
+        } else {
+            out.push(b'"');
+            out.extend_from_slice(self.bytes(&f.key));
+            out.push(b'"');
+        }
+        out.push(b':');
+        out.extend_from_slice(self.bytes(&f.value));
     }
 
     /// Append this record as one JSON line to `out`.
     pub fn write_to(&self, out: &mut Vec<u8>) {
-        if !self.modified && !self.line.is_empty() {
-            out.extend_from_slice(self.line.trim().as_bytes());
+        let line = self.line.trim();
+        if !self.modified && !line.is_empty() {
+            out.extend_from_slice(line.as_bytes());
             out.push(b'\n');
+            return;
+        }
+        // Fields only appended to a compact line: the line up to its closing brace, then the
+        // new fields (the same bytes as rebuilding it field by field).
+        if self.compact && !self.replaced && line.len() >= 2 {
+            out.extend_from_slice(&line.as_bytes()[..line.len() - 1]);
+            for (i, f) in self.fields.iter().enumerate().skip(self.n_line) {
+                if i > 0 {
+                    out.push(b',');
+                }
+                self.write_field(f, out);
+            }
+            out.extend_from_slice(b"}\n");
             return;
         }
         out.push(b'{');
@@ -287,15 +625,7 @@ impl Record {
             if i > 0 {
                 out.push(b',');
             }
-            if f.key_is_json {
-                out.extend_from_slice(self.text(&f.key).as_bytes());
-            } else {
-                out.push(b'"');
-                out.extend_from_slice(self.text(&f.key).as_bytes());
-                out.push(b'"');
-            }
-            out.push(b':');
-            out.extend_from_slice(self.text(&f.value).as_bytes());
+            self.write_field(f, out);
         }
         out.extend_from_slice(b"}\n");
     }
@@ -412,9 +742,14 @@ impl<R: BufRead> Reader<R> {
             if self.buf.iter().all(|b| b.is_ascii_whitespace()) {
                 continue;
             }
-            let text = match std::str::from_utf8(&self.buf) {
-                Ok(s) => s.to_owned(),
-                Err(e) => return Err(self.err(format!("not UTF-8 text (byte {})", e.valid_up_to() + 1))),
+            // The line moves into the record; the next one gets a fresh buffer.
+            let bytes = std::mem::replace(&mut self.buf, Vec::with_capacity(n + 16));
+            let text = match String::from_utf8(bytes) {
+                Ok(s) => s,
+                Err(e) => {
+                    let at = e.utf8_error().valid_up_to() + 1;
+                    return Err(self.err(format!("not UTF-8 text (byte {at})")));
+                }
             };
             let mut rec = Record::parse(text).map_err(|m| self.err(m))?;
             rec.line_no = self.line_no;
@@ -598,7 +933,92 @@ mod tests {
         assert_eq!(String::from_utf8(out).unwrap(), "{\"t\":0}\n{\"t\":1}\n");
     }
 
+    /// The scanner and serde_json agree: same fields and values, same output after a field
+    /// is appended or replaced, same typed values and errors.
+    fn same_as_serde(line: &str) {
+        let slow = Record::parse_serde(line.to_owned());
+        let fast = Record::parse(line.to_owned());
+        match (&fast, &slow) {
+            (Ok(f), Ok(s)) => {
+                assert_eq!(f.keys().collect::<Vec<_>>(), s.keys().collect::<Vec<_>>(), "{line}");
+                assert_eq!(f.to_json_line(), s.to_json_line(), "{line}");
+                for k in s.keys() {
+                    assert_eq!(f.raw(&k), s.raw(&k), "{line}");
+                    let (a, b) = (f.f64(&k).map(f64::to_bits), s.req::<f64>(&k).map(f64::to_bits));
+                    assert_eq!(a, b, "{line} {k}");
+                    assert_eq!(f.vec3_opt(&k), s.get::<[f64; 3]>(&k).map_err(|e| fix_len_msg(e, &k, 3)));
+                    assert_eq!(f.vec3(&k), s.req::<[f64; 3]>(&k).map_err(|e| fix_len_msg(e, &k, 3)));
+                    assert_eq!(f.quat_opt(&k), s.get::<[f64; 4]>(&k).map_err(|e| fix_len_msg(e, &k, 4)));
+                    assert_eq!(f.i64_opt(&k), s.get::<i64>(&k), "{line} {k}");
+                    assert_eq!(f.bool_opt(&k), s.get::<bool>(&k), "{line} {k}");
+                }
+                for key in ["new", "t"] {
+                    let (mut f, mut s) = (f.clone(), s.clone());
+                    f.set(key, &[1.5, -0.0]);
+                    s.set(key, &[1.5, -0.0]);
+                    f.set_raw("z", "null");
+                    s.set_raw("z", "null");
+                    assert_eq!(f.to_json_line(), s.to_json_line(), "{line}");
+                }
+            }
+            (Err(f), Err(s)) => assert_eq!(f, s, "{line}"),
+            _ => panic!("{line}: fast {fast:?} slow {slow:?}"),
+        }
+    }
+
+    #[test]
+    fn scanner_agrees_with_serde_on_edge_cases() {
+        for line in [
+            r#"{"t":0.5,"acc":[1,2,3],"gyr":[ 1 , -2.5e-3 ,3E2 ],"n":null,"b":true,"s":"x y"}"#,
+            r#"{}"#,
+            r#" { } "#,
+            r#"{ "t" : 1 , "a" : [1, 2, 3] }"#,
+            r#"{"t":1,"m":{"O":[1,2,3],"X":null,"Y":{"a":[]}}}"#,
+            r#"{"t":1,"t":2}"#,
+            r#"{"t":01}"#,
+            r#"{"t":1.}"#,
+            r#"{"t":-}"#,
+            r#"{"t":1e999}"#,
+            r#"{"t":1e-400}"#,
+            r#"{"t":123456789012345678901234567890}"#,
+            r#"{"t":-0,"k":-0.0,"i":-5,"j":9223372036854775808}"#,
+            r#"{"t":1,"s":"a\"b"}"#,
+            r#"{"k\"ey":1,"t":2}"#,
+            r#"{"t":1,}"#,
+            r#"{"t":1}x"#,
+            r#"{"t":nul}"#,
+            r#"{"t":[1,2,]}"#,
+            r#"{"t":"é ü \u00e9"}"#,
+            r#"{"t":1,"s":"a\tb"}"#,
+            "{\"t\":1,\"s\":\"a\tb\"}",
+            "{\"t\":1\t}",
+            r#"{"t":[[1],2,3],"q":[1,2,3,4],"v":[1,2]}"#,
+            r#"{"t":1.0e+05,"task":3,"phase":0,"gap":false,"x":1.5}"#,
+            r#"[1,2]"#,
+            r#"{"a":"#,
+        ] {
+            same_as_serde(line);
+        }
+        // The usual record takes the fast path and its appended-only write.
+        let r = Record::parse(r#"{"t":0.5,"acc":[1,2,3],"m":{"O":null}}"#.into()).unwrap();
+        assert!(r.compact && r.n_line == 3 && r.own.is_empty());
+        assert!(!Record::parse(r#"{"t":0.5, "acc":[1,2,3]}"#.into()).unwrap().compact);
+        let deep = format!("{{\"t\":{}1{}}}", "[".repeat(40), "]".repeat(40));
+        same_as_serde(&deep);
+    }
+
     proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(3000))]
+        #[test]
+        fn scanner_agrees_with_serde(s in "\\{(\\\"[a-z\\\\\"]{0,3}\\\":[ ]?(-?[0-9]{1,4}(\\.[0-9]{0,3})?([eE][+-]?[0-9]{0,3})?|null|true|\\[[0-9., e-]{0,12}\\]|\\{\\}|\\\"[a-z ]{0,3}\\\")[ ]?,?){0,4}\\}[ ]?") {
+            same_as_serde(&s);
+        }
+
+        #[test]
+        fn scanner_agrees_with_serde_on_any_text(s in "[{}\\[\\]\\\":,0-9a-z.eE+\\- ]{0,24}") {
+            same_as_serde(&s);
+        }
+
         #[test]
         fn arbitrary_lines_never_panic(s in "\\PC{0,80}") {
             let _ = read(&s);
