@@ -170,24 +170,15 @@ mod scan {
         fn string(&mut self) -> Option<(usize, usize)> {
             self.eat(b'"')?;
             let s = self.i;
-            loop {
-                match self.peek()? {
-                    b'"' => {
-                        self.i += 1;
-                        return Some((s, self.i - 1));
-                    }
-                    b'\\' => return None,
-                    c if c < 0x20 => return None,
-                    _ => self.i += 1,
-                }
-            }
+            let n = self.b.get(s..)?.iter().position(|&c| c == b'"' || c == b'\\' || c < 0x20)?;
+            self.i = s + n;
+            self.eat(b'"')?;
+            Some((s, s + n))
         }
         fn digits(&mut self) -> usize {
-            let s = self.i;
-            while self.peek().is_some_and(|c| c.is_ascii_digit()) {
-                self.i += 1;
-            }
-            self.i - s
+            let n = self.b.get(self.i..).map_or(0, |r| r.iter().take_while(|c| c.is_ascii_digit()).count());
+            self.i += n;
+            n
         }
         fn number(&mut self) -> Option<()> {
             let s = self.i;
@@ -290,14 +281,21 @@ mod scan {
         s.ws();
         s.eat(b'{')?;
         let mut compact = !s.ws();
+        // Keys seen, by a 6-bit hash of length and last byte: only a repeat is compared.
+        let mut seen = 0u64;
         if s.eat(b'}').is_none() {
             loop {
                 let (k0, k1) = s.string()?;
                 let key = &s.b[k0..k1];
-                if fields.iter().any(|f| match &f.key {
-                    Text::Line(r) => s.b.get(r.clone()) == Some(key),
-                    _ => true,
-                }) {
+                let bit = 1u64 << ((key.len() * 7 + usize::from(key.last().copied().unwrap_or(0))) & 63);
+                let repeat = seen & bit != 0;
+                seen |= bit;
+                if repeat
+                    && fields.iter().any(|f| match &f.key {
+                        Text::Line(r) => r.len() == key.len() && s.b.get(r.clone()) == Some(key),
+                        _ => true,
+                    })
+                {
                     return None;
                 }
                 compact &= !s.ws();
@@ -346,13 +344,22 @@ fn num(raw: &str) -> Option<f64> {
 
 /// `[n,n,…]` of exactly `N` JSON numbers.
 fn nums<const N: usize>(raw: &str) -> Option<[f64; N]> {
-    let inner = raw.strip_prefix('[')?.strip_suffix(']')?;
-    let mut it = inner.split(',');
+    let mut rest = raw.strip_prefix('[')?.strip_suffix(']')?;
     let mut v = [0.0; N];
-    for x in v.iter_mut() {
-        *x = num(it.next()?.trim_matches(WS))?;
+    for (k, x) in v.iter_mut().enumerate() {
+        let end = rest.bytes().position(|c| c == b',');
+        let tok = match end {
+            Some(e) if k + 1 < N => &rest[..e],
+            None if k + 1 == N => rest,
+            _ => return None,
+        };
+        rest = end.map_or("", |e| &rest[e + 1..]);
+        let ws = |c: Option<&u8>| c.is_some_and(|c| WS.contains(&char::from(*c)));
+        let tok =
+            if ws(tok.as_bytes().first()) || ws(tok.as_bytes().last()) { tok.trim_matches(WS) } else { tok };
+        *x = num(tok)?;
     }
-    it.next().is_none().then_some(v)
+    Some(v)
 }
 
 impl Record {
@@ -425,7 +432,15 @@ impl Record {
     }
 
     fn find(&self, key: &str) -> Option<usize> {
-        self.fields.iter().position(|f| self.key_eq(f, key))
+        let kb = key.as_bytes();
+        let line = self.line.as_bytes();
+        self.fields.iter().position(|f| match &f.key {
+            Text::Line(r) => {
+                r.len() == kb.len() && line.get(r.clone()).is_some_and(|k| k.first() == kb.first() && k == kb)
+            }
+            Text::Static(s) => s.len() == kb.len() && s.as_bytes() == kb,
+            Text::Own(_) => self.key_eq(f, key),
+        })
     }
 
     /// Field names in order.
@@ -544,6 +559,9 @@ impl Record {
     }
 
     fn put(&mut self, key: &'static str, value: Text) {
+        if self.fields.capacity() < 16 {
+            self.fields.reserve(16 - self.fields.len().min(16));
+        }
         self.modified = true;
         match self.find(key) {
             Some(i) => {
@@ -557,6 +575,9 @@ impl Record {
     /// Set (add or replace) a field. A replaced field keeps its position; a new one goes
     /// last. Non-finite floats serialise as `null` (unknown), never as invalid JSON.
     pub fn set<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) {
+        if self.own.capacity() == 0 {
+            self.own.reserve(256);
+        }
         let start = self.own.len();
         // Writing into a buffer through serde_json cannot fail for our value types; if a
         // custom Serialize impl fails we store null rather than panic.
@@ -743,7 +764,7 @@ impl<R: BufRead> Reader<R> {
                 continue;
             }
             // The line moves into the record; the next one gets a fresh buffer.
-            let bytes = std::mem::replace(&mut self.buf, Vec::with_capacity(n + 16));
+            let bytes = std::mem::replace(&mut self.buf, Vec::with_capacity(n + 256));
             let text = match String::from_utf8(bytes) {
                 Ok(s) => s,
                 Err(e) => {

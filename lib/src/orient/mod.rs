@@ -122,7 +122,7 @@ fn parse(rec: &Record, opt: &Options) -> std::result::Result<Sample, String> {
     let gyr = finite3(rec.vec3(schema::GYR)?, schema::GYR)?;
     let want_mag = opt.marg || (opt.use_mag && gyr.norm() < opt.static_gyr);
     let mag = if want_mag { rec.vec3_opt(schema::MAG)?.map(rot::v3) } else { None };
-    let gap = rec.get::<bool>(schema::GAP)?.unwrap_or(false);
+    let gap = rec.bool_opt(schema::GAP)?.unwrap_or(false);
     let (ref_pos, ref_q) = if rec.has(schema::REF_POS) {
         (Some(rec.vec3_opt(schema::REF_POS)?.map(rot::v3)), rec.quat_opt(schema::REF_Q)?.map(rot::quat))
     } else {
@@ -306,18 +306,14 @@ struct Run<'a, W: std::io::Write> {
 /// `rec.set(key, v)` for an array of up to 4 numbers without `Record::set`'s re-validation of
 /// the record's whole buffer: formatted by serde_json into a reused buffer (same bytes,
 /// non-finite numbers as `null`). A hot path of `orient` and `zupt`.
-pub(crate) fn set_array(rec: &mut Record, key: &'static str, v: &[f64], buf: &mut Vec<u8>) {
-    buf.clear();
+pub(crate) fn set_array(rec: &mut Record, key: &'static str, v: &[f64], _buf: &mut Vec<u8>) {
     // `x + 0.0` writes −0.0 as 0.0 (same value, one spelling).
     let mut a = [0.0; 4];
     let n = v.len().min(4);
     for (d, x) in a.iter_mut().zip(v) {
         *d = x + 0.0;
     }
-    match serde_json::to_writer(&mut *buf, &a[..n]) {
-        Ok(()) => rec.set_raw(key, std::str::from_utf8(buf).unwrap_or("null")),
-        Err(_) => rec.set_raw(key, "null"),
-    }
+    rec.set(key, &a[..n]);
 }
 
 fn null_fields(rec: &mut Record) {
@@ -616,7 +612,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             run.step(rec, &s, true)?;
             continue;
         }
-        let label = rec.get::<i64>(schema::TASK).map_err(|m| Error::data_at(&input, rec.line_no, m))?;
+        let label = rec.i64_opt(schema::TASK).map_err(|m| Error::data_at(&input, rec.line_no, m))?;
         let current = run.seg.as_ref().map(|g| g.label);
         if let Some(k) = label
             && (current != Some(Some(k)) || run.seg.as_ref().is_some_and(|g| !g.in_window))

@@ -290,7 +290,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         }
         let t = rec.f64(schema::T).map_err(at)?;
         let label = if tasks_mode == Some(true) {
-            rec.get::<i64>(schema::TASK).map_err(at)?.map(Some)
+            rec.i64_opt(schema::TASK).map_err(at)?.map(Some)
         } else {
             Some(None)
         };
@@ -326,7 +326,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             run.out.write(&rec)?;
             continue;
         };
-        let gap = rec.get::<bool>(schema::GAP).map_err(at)?.unwrap_or(false);
+        let gap = rec.bool_opt(schema::GAP).map_err(at)?.unwrap_or(false);
         let first = task.items.is_empty();
         if task.refuse.is_none() && !first {
             if gap {
@@ -347,7 +347,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         let (zero, acc, gyr) = if run.use_detector {
             (false, rec.vec3(schema::ACC).map_err(at)?, rec.vec3(schema::GYR).map_err(at)?)
         } else {
-            let phase = rec.get::<i64>(schema::PHASE).map_err(at)?;
+            let phase = rec.i64_opt(schema::PHASE).map_err(at)?;
             if let Some(p) = phase
                 && !(0..=4).contains(&p)
             {
