@@ -4,7 +4,7 @@
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use serde::Serialize;
@@ -101,4 +101,69 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
     text.push('\n');
     let mut f = File::create(path).map_err(|e| Error::io(name.clone(), &e))?;
     f.write_all(text.as_bytes()).map_err(|e| Error::io(name, &e))
+}
+
+/// A temporary file in the system's temporary directory, removed when dropped (a tool's
+/// second pass over a stream that came on standard input).
+pub struct TempFile {
+    path: PathBuf,
+}
+
+impl TempFile {
+    /// Create `<tmp>/<prefix>-<pid>-<nanos>.ndjson` and a buffered writer on it.
+    pub fn create(prefix: &str) -> Result<(TempFile, BufWriter<File>)> {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        let path = std::env::temp_dir().join(format!("{prefix}-{}-{nanos}.ndjson", std::process::id()));
+        let f = File::create(&path).map_err(|e| Error::io(path.display().to_string(), &e))?;
+        Ok((TempFile { path }, BufWriter::with_capacity(1 << 16, f)))
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// The path of an input that can be read a second time: a regular file (not `-`, not a
+/// pipe or a process substitution).
+pub fn rereadable(path: Option<&Path>) -> Option<&Path> {
+    path.filter(|p| p.as_os_str() != "-" && std::fs::metadata(p).is_ok_and(|m| m.is_file()))
+}
+
+/// Lines of a stream read a second time, as [`crate::stream::Reader`] splits them: the
+/// newline (and a `\r` before it) removed, blank lines skipped, surrounding whitespace
+/// trimmed (what [`crate::stream::Record::write_to`] writes for an unchanged record).
+pub struct Lines<R> {
+    src: R,
+    name: String,
+    buf: Vec<u8>,
+}
+
+impl<R: BufRead> Lines<R> {
+    pub fn new(src: R, name: impl Into<String>) -> Self {
+        Lines { src, name: name.into(), buf: Vec::with_capacity(1 << 10) }
+    }
+
+    /// The next non-blank line, trimmed; `None` at the end.
+    pub fn next_line(&mut self) -> Result<Option<&[u8]>> {
+        loop {
+            self.buf.clear();
+            let n =
+                self.src.read_until(b'\n', &mut self.buf).map_err(|e| Error::io(self.name.clone(), &e))?;
+            if n == 0 {
+                return Ok(None);
+            }
+            if !self.buf.iter().all(|b| b.is_ascii_whitespace()) {
+                return Ok(Some(self.buf.trim_ascii()));
+            }
+        }
+    }
 }

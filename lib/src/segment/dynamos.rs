@@ -64,9 +64,22 @@ impl Threshold {
 }
 
 /// Ω: norm of the zero-phase low-pass filtered angular velocity (rad/s).
+///
+/// One axis at a time (a column, its filtered copy and Ω alive at once, not all three
+/// filtered axes): the squares are summed in the order `(x² + y²) + z²` of the norm, so Ω is
+/// bit for bit the norm of the three filtered axes.
 pub fn omega(gyr: &[[f64; 3]], lp: &Lowpass) -> Result<Vec<f64>> {
-    let f = lp.filtfilt3(gyr)?;
-    Ok(f.iter().map(|w| (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()).collect())
+    let mut s = vec![0.0; gyr.len()];
+    for k in 0..3 {
+        let col: Vec<f64> = gyr.iter().map(|v| v[k]).collect();
+        let y = lp.filtfilt(&col)?;
+        drop(col);
+        for (o, v) in s.iter_mut().zip(y) {
+            *o += v * v;
+        }
+    }
+    s.iter_mut().for_each(|o| *o = o.sqrt());
+    Ok(s)
 }
 
 /// Runs of samples with `x > th` (strictly above), as inclusive index intervals

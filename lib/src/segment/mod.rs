@@ -139,30 +139,46 @@ impl Segmentation {
 
     /// Label every sample. A sample shared by two movements after a split is static.
     pub fn labels(&self) -> Vec<Label> {
-        let n = self.omega.len();
-        let mut out = vec![Label::default(); n];
+        self.labels_in(0, self.omega.len())
+    }
+
+    /// Labels of samples `lo..hi` (the same as `labels()[lo..hi]`, without the labels of
+    /// the whole recording in memory): the same assignments in the same order, clipped.
+    pub fn labels_in(&self, lo: usize, hi: usize) -> Vec<Label> {
+        let hi = hi.min(self.omega.len()).max(lo);
+        let mut out = vec![Label::default(); hi - lo];
+        // Samples a..=b of the recording that fall in lo..hi, as indices into `out`.
+        let clip = |a: usize, b: usize| (a.max(lo), (b + 1).min(hi));
         let ints = &self.post.intervals;
         for (k, m) in ints.iter().enumerate() {
-            for l in &mut out[m.on..=m.off] {
+            let (a, b) = clip(m.on, m.off);
+            for l in out.get_mut(a.saturating_sub(lo)..b.saturating_sub(lo)).into_iter().flatten() {
                 l.movement = Some(k as u32 + 1);
             }
         }
         for w in ints.windows(2) {
-            if w[0].off == w[1].on {
-                out[w[0].off].movement = None;
+            if w[0].off == w[1].on
+                && (lo..hi).contains(&w[0].off)
+                && let Some(l) = out.get_mut(w[0].off - lo)
+            {
+                l.movement = None;
             }
         }
         if let Some(tasks) = &self.tasks {
             for (ti, task) in tasks.iter().enumerate() {
                 let (Some(&first), Some(&last)) = (task.phases.first(), task.phases.last()) else { continue };
-                let (a, b) = (ints[first].on, ints[last].off);
-                for l in &mut out[a..=b] {
+                let (a, b) = clip(ints[first].on, ints[last].off);
+                if a >= b {
+                    continue;
+                }
+                for l in out.get_mut(a - lo..b - lo).into_iter().flatten() {
                     l.task = Some(ti as u32 + 1);
                     l.phase = Some(0);
                 }
                 for (j, &p) in task.phases.iter().enumerate() {
                     let m = ints[p];
-                    for l in &mut out[m.on..=m.off] {
+                    let (a, b) = clip(m.on, m.off);
+                    for l in out.get_mut(a.saturating_sub(lo)..b.saturating_sub(lo)).into_iter().flatten() {
                         if l.movement == Some(p as u32 + 1) {
                             l.phase = Some(j as u8 + 1);
                         }
@@ -315,6 +331,14 @@ mod tests {
             assert!((o - want).abs() < 0.3, "{ons:?}");
         }
         let labels = seg.labels();
+        // Labels made block by block (as the tool writes them) are the same.
+        for block in [1, 7, 325, 1000, 5000] {
+            let mut joined = Vec::new();
+            for lo in (0..labels.len()).step_by(block) {
+                joined.extend(seg.labels_in(lo, lo + block));
+            }
+            assert_eq!(joined, labels, "block {block}");
+        }
         // Between the tasks (16 s): no task.
         assert_eq!(labels[1600], Label::default());
         // Inside phase 2 of task 1 (4.75 s).

@@ -2,12 +2,14 @@
 //! global max of Ω), segment it, write every record back with `moving`, `movement`, `task`
 //! and `phase` appended (records out = records in, same order), and optionally a report.
 //!
-//! Memory: the records are kept as their original text in one buffer (about the size of
-//! the input) plus 32 bytes of `t` and `gyr` per sample; a record is re-parsed only when it
-//! already carries one of the four output fields (a second run), which are then replaced
-//! in place.
+//! Memory: two passes over the stream. Pass 1 keeps `t` and `gyr` (32 bytes a sample);
+//! pass 2 reads the records again — from the input file when it is a regular file, else
+//! from a temporary copy written in pass 1 — and appends the labels, made 64 k samples at a
+//! time. During the segmentation `gyr` is dropped once Ω (8 bytes a sample) is known; a
+//! record is re-parsed only when it already carries one of the four output fields (a second
+//! run), which are then replaced in place.
 
-use std::io::Write;
+use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -15,7 +17,7 @@ use serde::Serialize;
 use super::events::Reference;
 use super::postprocess::{Change, Interval};
 use super::{Label, Params, Segmentation};
-use crate::cli;
+use crate::cli::{self, Lines, TempFile};
 use crate::error::{Error, Result};
 use crate::schema::{GYR, MOVEMENT, MOVING, PHASE, TASK};
 use crate::stream::Record;
@@ -27,45 +29,75 @@ pub struct Options {
     pub report: Option<PathBuf>,
 }
 
-/// A recording held in memory as text.
+/// Where pass 2 reads the records again.
+enum Source {
+    File(PathBuf),
+    Copy(TempFile),
+}
+
+/// A recording: the numbers the segmentation needs, and where its records are.
 pub struct Recording {
     pub name: String,
     pub t: Vec<f64>,
+    /// Emptied by [`run`] once Ω is computed.
     pub gyr: Vec<[f64; 3]>,
-    /// Record text in chunks (no reallocation copies of a large buffer); each chunk holds
-    /// whole lines, `lines[c]` of them.
-    chunks: Vec<Vec<u8>>,
-    lines: Vec<usize>,
-    /// End of each line inside its chunk.
-    ends: Vec<u32>,
+    source: Source,
     /// Records that already have an output field, by sample index.
-    reparse: Vec<(usize, Record)>,
-    /// Input line of each sample (for messages about gaps).
-    line_no: Vec<usize>,
+    reparse: Vec<usize>,
+    /// `(sample, line)` at the first sample and after each skipped blank line: sample `i ≥
+    /// s` of the last mark `(s, l)` at or before it is on line `l + i − s`.
+    marks: Vec<(usize, usize)>,
+    /// Bytes of record text (trimmed lines), to check that pass 2 reads the same records.
+    text_bytes: u64,
 }
 
 impl Recording {
     /// Read every record of `input`; `gyr` is required on each.
     pub fn read(input: Option<&Path>) -> Result<Recording> {
         let mut r = cli::reader(input)?;
+        let (source, mut copy) = match cli::rereadable(input) {
+            Some(p) => (Source::File(p.to_owned()), None),
+            None => {
+                let (f, w) = TempFile::create("dynamos-segment")?;
+                (Source::Copy(f), Some(w))
+            }
+        };
         let mut rec = Recording {
             name: r.name().to_owned(),
             t: Vec::new(),
             gyr: Vec::new(),
-            chunks: Vec::new(),
-            lines: Vec::new(),
-            ends: Vec::new(),
+            source,
             reparse: Vec::new(),
-            line_no: Vec::new(),
+            marks: Vec::new(),
+            text_bytes: 0,
         };
+        let mut buf = Vec::with_capacity(1 << 17);
         while let Some(x) = r.next_record()? {
+            let i = rec.t.len();
             rec.t.push(x.f64("t").map_err(|m| r.err(m))?);
             rec.gyr.push(x.vec3(GYR).map_err(|m| r.err(m))?);
-            rec.line_no.push(x.line_no);
-            let text = rec.push_text(&x);
-            if Self::has_output_field(&x, text) {
-                rec.reparse.push((rec.t.len() - 1, x));
+            if rec.marks.last().is_none_or(|&(s, l)| l + (i - s) != x.line_no) {
+                rec.marks.push((i, x.line_no));
             }
+            let start = buf.len();
+            x.write_to(&mut buf);
+            rec.text_bytes += (buf.len() - start - 1) as u64;
+            if Self::has_output_field(&x, &buf[start..]) {
+                rec.reparse.push(i);
+            }
+            match (&mut copy, &rec.source) {
+                (Some(w), Source::Copy(f)) if buf.len() >= 1 << 16 => {
+                    w.write_all(&buf).map_err(|e| Error::io(f.path().display().to_string(), &e))?;
+                    buf.clear();
+                }
+                (None, _) => buf.clear(),
+                _ => {}
+            }
+        }
+        if let (Some(mut w), Source::Copy(f)) = (copy, &rec.source) {
+            let io = |e: std::io::Error| Error::io(f.path().display().to_string(), &e);
+            w.write_all(&buf).map_err(io)?;
+            w.flush().map_err(io)?;
         }
         if rec.t.is_empty() {
             return Err(Error::data_in(rec.name, "no samples to segment"));
@@ -73,24 +105,12 @@ impl Recording {
         Ok(rec)
     }
 
-    /// Append the record's text; returns it.
-    fn push_text(&mut self, x: &Record) -> &[u8] {
-        const CHUNK: usize = 4 << 20;
-        // A new chunk when this one is nearly full; a longer line just grows the chunk.
-        // Chunks stay below 4 MiB + one line (≤ 16 MiB), so offsets fit in u32.
-        if self.chunks.last().is_none_or(|c| c.len() + (64 << 10) > CHUNK) {
-            self.chunks.push(Vec::with_capacity(CHUNK));
-            self.lines.push(0);
-        }
-        match (self.chunks.last_mut(), self.lines.last_mut()) {
-            (Some(c), Some(n)) => {
-                let start = c.len();
-                x.write_to(c);
-                *n += 1;
-                self.ends.push(c.len() as u32);
-                &c[start..]
-            }
-            _ => &[],
+    /// Input line of sample `i`.
+    pub fn line_of(&self, i: usize) -> usize {
+        let k = self.marks.partition_point(|&(s, _)| s <= i);
+        match k.checked_sub(1).and_then(|k| self.marks.get(k)) {
+            Some(&(s, l)) => l + (i - s),
+            None => 0,
         }
     }
 
@@ -117,44 +137,72 @@ impl Recording {
 
     /// Write every record with its labels appended.
     pub fn write_labelled(&self, labels: &[Label], out: &mut impl Write) -> Result<()> {
+        self.write_with(|lo, hi| labels.get(lo..hi).map(<[Label]>::to_vec).unwrap_or_default(), out)
+    }
+
+    /// Write every record with the labels of `seg` appended, made a block at a time.
+    pub fn write_segmented(&self, seg: &Segmentation, out: &mut impl Write) -> Result<()> {
+        self.write_with(|lo, hi| seg.labels_in(lo, hi), out)
+    }
+
+    /// Pass 2: read the records again and write each with its labels; `labels(lo, hi)` gives
+    /// the labels of samples `lo..hi`.
+    fn write_with(&self, labels: impl Fn(usize, usize) -> Vec<Label>, out: &mut impl Write) -> Result<()> {
+        const BLOCK: usize = 1 << 16;
         let io = |e: std::io::Error| Error::io(cli::STDOUT, &e);
+        let (path, name) = match &self.source {
+            Source::File(p) => (p.as_path(), self.name.clone()),
+            Source::Copy(f) => (f.path(), f.path().display().to_string()),
+        };
+        let f = std::fs::File::open(path).map_err(|e| Error::io(name.clone(), &e))?;
+        let mut lines = Lines::new(BufReader::with_capacity(1 << 16, f), name.clone());
+        let changed = || Error::data_in(self.name.clone(), "the input changed while it was being read");
         let mut again = self.reparse.iter().peekable();
         let mut buf = Vec::with_capacity(1 << 17);
-        let mut ends = self.ends.iter().zip(labels).enumerate();
-        for (chunk, &n) in self.chunks.iter().zip(&self.lines) {
-            let mut start = 0;
-            for (i, (&end, l)) in ends.by_ref().take(n) {
-                let end = end as usize;
-                // The line without its newline; a JSON object, so it ends with `}`.
-                let line = &chunk[start..end - 1];
-                start = end;
-                match again.next_if(|(j, _)| *j == i) {
-                    Some((_, r)) => {
-                        let mut r = r.clone();
-                        r.set(MOVING, &l.movement.is_some());
-                        r.set(MOVEMENT, &l.movement);
-                        r.set(TASK, &l.task);
-                        r.set(PHASE, &l.phase);
-                        r.write_to(&mut buf);
-                    }
-                    None => {
-                        buf.extend_from_slice(&line[..line.len() - 1]);
-                        buf.extend_from_slice(if l.movement.is_some() {
-                            b",\"moving\":true"
-                        } else {
-                            b",\"moving\":false"
-                        });
-                        push_opt(&mut buf, b",\"movement\":", l.movement);
-                        push_opt(&mut buf, b",\"task\":", l.task);
-                        push_opt(&mut buf, b",\"phase\":", l.phase.map(u32::from));
-                        buf.extend_from_slice(b"}\n");
-                    }
+        let n = self.len();
+        let mut bytes = 0u64;
+        let mut block: Vec<Label> = Vec::new();
+        for i in 0..n {
+            if i % BLOCK == 0 {
+                block = labels(i, (i + BLOCK).min(n));
+            }
+            let l = block.get(i % BLOCK).copied().unwrap_or_default();
+            // A JSON object, so the trimmed line ends with `}`.
+            let line = match lines.next_line()? {
+                Some(line) if line.last() == Some(&b'}') => line,
+                _ => return Err(changed()),
+            };
+            bytes += line.len() as u64;
+            match again.next_if(|&&j| j == i) {
+                Some(_) => {
+                    let text = String::from_utf8(line.to_vec()).map_err(|_| changed())?;
+                    let mut r = Record::parse(text).map_err(|_| changed())?;
+                    r.set(MOVING, &l.movement.is_some());
+                    r.set(MOVEMENT, &l.movement);
+                    r.set(TASK, &l.task);
+                    r.set(PHASE, &l.phase);
+                    r.write_to(&mut buf);
                 }
-                if buf.len() >= 1 << 16 {
-                    out.write_all(&buf).map_err(io)?;
-                    buf.clear();
+                None => {
+                    buf.extend_from_slice(&line[..line.len() - 1]);
+                    buf.extend_from_slice(if l.movement.is_some() {
+                        b",\"moving\":true"
+                    } else {
+                        b",\"moving\":false"
+                    });
+                    push_opt(&mut buf, b",\"movement\":", l.movement);
+                    push_opt(&mut buf, b",\"task\":", l.task);
+                    push_opt(&mut buf, b",\"phase\":", l.phase.map(u32::from));
+                    buf.extend_from_slice(b"}\n");
                 }
             }
+            if buf.len() >= 1 << 16 {
+                out.write_all(&buf).map_err(io)?;
+                buf.clear();
+            }
+        }
+        if bytes != self.text_bytes || lines.next_line()?.is_some() {
+            return Err(changed());
         }
         out.write_all(&buf).map_err(io)?;
         out.flush().map_err(io)
@@ -185,9 +233,9 @@ fn push_opt(buf: &mut Vec<u8>, key: &[u8], v: Option<u32>) {
 /// `dynamos-segment` (the default mode).
 pub fn run(input: Option<&Path>, opts: &Options) -> Result<()> {
     opts.params.validate()?;
-    let rec = Recording::read(input)?;
+    let mut rec = Recording::read(input)?;
     let seg = super::segment(&rec.t, &rec.gyr, &opts.params).map_err(|e| e.in_input(rec.name.clone()))?;
-    let labels = seg.labels();
+    rec.gyr = Vec::new();
     let gaps = time_gaps(&rec);
     for g in &gaps {
         eprintln!(
@@ -210,7 +258,7 @@ pub fn run(input: Option<&Path>, opts: &Options) -> Result<()> {
         }
     }
     let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
-    rec.write_labelled(&labels, &mut out)?;
+    rec.write_segmented(&seg, &mut out)?;
     if let Some(path) = &opts.report {
         let mut value =
             serde_json::to_value(report(&rec, &seg, &opts.params)).map_err(|e| Error::data(e.to_string()))?;
@@ -250,7 +298,7 @@ pub fn time_gaps(rec: &Recording) -> Vec<TimeGap> {
         .enumerate()
         .filter(|(_, w)| w[1] - w[0] > GAP_FACTOR * median)
         .map(|(i, w)| TimeGap {
-            line: rec.line_no.get(i + 1).copied().unwrap_or(0),
+            line: rec.line_of(i + 1),
             t_before_s: w[0],
             t_after_s: w[1],
             dt_s: w[1] - w[0],
