@@ -167,3 +167,29 @@ impl<R: BufRead> Lines<R> {
         }
     }
 }
+
+/// Input line numbers of a stream's records in a few bytes: a mark `(record, line)` at the
+/// first record and after each skipped blank line; record `i` of the last mark `(s, l)` at or
+/// before it is on line `l + i − s`.
+#[derive(Debug, Clone, Default)]
+pub struct LineMap {
+    marks: Vec<(usize, usize)>,
+}
+
+impl LineMap {
+    /// Record `i` (pushed in order, 0, 1, 2, …) is on `line`.
+    pub fn push(&mut self, i: usize, line: usize) {
+        if self.marks.last().is_none_or(|&(s, l)| l + (i - s) != line) {
+            self.marks.push((i, line));
+        }
+    }
+
+    /// Input line of record `i` (0 when unknown).
+    pub fn line_of(&self, i: usize) -> usize {
+        let k = self.marks.partition_point(|&(s, _)| s <= i);
+        match k.checked_sub(1).and_then(|k| self.marks.get(k)) {
+            Some(&(s, l)) => l + (i - s),
+            None => 0,
+        }
+    }
+}

@@ -26,7 +26,7 @@ pub mod resample;
 pub mod xcorr;
 
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
 use nalgebra::UnitQuaternion;
@@ -200,7 +200,7 @@ fn read_mocap(opts: &Options) -> Result<Mocap> {
     let mut seen = vec![false; names.len()];
     let mut pos = Vec::new();
     let mut q = Vec::new();
-    let mut lines = Vec::new();
+    let mut lines = cli::LineMap::default();
     while let Some(rec) = rd.next_record()? {
         let line = rec.line_no;
         let is_rigid = match rigid {
@@ -216,11 +216,21 @@ fn read_mocap(opts: &Options) -> Result<Mocap> {
                     );
                 };
                 rigid = Some(r);
+                // Room for the whole file at once (no copies while the arrays grow): its
+                // size over the first line's. Untouched capacity costs no resident memory.
+                let n = frames_estimate(&opts.mocap, rec.to_json_line().len());
+                t.reserve(n);
+                if r {
+                    q.reserve(n);
+                    pos.reserve(n);
+                } else {
+                    series.iter_mut().for_each(|s| s.reserve(n));
+                }
                 r
             }
         };
         t.push(rec.f64(schema::T).map_err(|m| rd.err(m))?);
-        lines.push(line);
+        lines.push(t.len() - 1, line);
         if is_rigid {
             if !rec.has(schema::REF_Q) {
                 return Err(rd.err("missing field `ref_q` (the first frame has a rigid-body pose)"));
@@ -258,7 +268,7 @@ fn read_mocap(opts: &Options) -> Result<Mocap> {
         if (dt - h).abs() > 0.01 * h {
             return Err(Error::data_at(
                 name,
-                lines[k + 1],
+                lines.line_of(k + 1),
                 format!(
                     "mocap frame interval {dt} s differs from the median {h} s by more than 1 % \
                      (vicon-align needs a regular frame grid; dropped frames must be null, not missing)"
@@ -316,6 +326,7 @@ fn read_mocap(opts: &Options) -> Result<Mocap> {
     }
     let oi = opts.origin.as_ref().and_then(|o| names.iter().position(|n| n == o)).unwrap_or(0);
     let pos = std::mem::take(&mut series[oi]);
+    drop(series);
     let gyr = angvel::angular_velocity(&t, &q);
     let filter = lowpass.as_ref().map(|lp| FilterReport {
         kind: "butterworth low-pass, zero-phase (sosfiltfilt)",
@@ -326,12 +337,47 @@ fn read_mocap(opts: &Options) -> Result<Mocap> {
     Ok(Mocap { t, h, pos, q, gyr, source: "markers", markers: Some(rep), filter, lowpass })
 }
 
+/// Records a file of lines about `line_len` bytes long probably holds (a quarter more, for
+/// shorter lines; at most 2²⁶).
+fn frames_estimate(path: &Path, line_len: usize) -> usize {
+    let size = std::fs::metadata(path).map_or(0, |m| m.len());
+    let n = size / (line_len as u64 + 1).max(16);
+    (n + n / 4 + 16).min(1 << 26) as usize
+}
+
 /// Whether a marker's key was present in a frame, and its position (null = occluded).
 type MarkerSeen = (bool, Option<[f64; 3]>);
 
 /// The wanted markers of one `markers` object: (present, position) per name, in the order
 /// of `names`; other markers are skipped unparsed.
 fn parse_markers(raw: &str, names: &[String]) -> std::result::Result<Vec<MarkerSeen>, String> {
+    // Fast path: the object through the record scanner, each wanted marker `null` or three
+    // finite numbers; anything else (and every error) goes through serde_json below.
+    if raw == "null" {
+        return Ok(vec![(false, None); names.len()]);
+    }
+    if raw.starts_with('{')
+        && let Ok(obj) = Record::parse(raw.to_owned())
+    {
+        let mut out = Vec::with_capacity(names.len());
+        for n in names {
+            match obj.raw(n) {
+                None => out.push((false, None)),
+                Some("null") => out.push((true, None)),
+                Some(_) => match obj.vec3(n) {
+                    Ok(v) => out.push((true, Some(v))),
+                    Err(_) => break,
+                },
+            }
+        }
+        if out.len() == names.len() {
+            return Ok(out);
+        }
+    }
+    parse_markers_serde(raw, names)
+}
+
+fn parse_markers_serde(raw: &str, names: &[String]) -> std::result::Result<Vec<MarkerSeen>, String> {
     use serde::de::{DeserializeSeed, Deserializer, IgnoredAny, MapAccess, Visitor};
     struct KeyIdx<'a>(&'a [String]);
     impl<'de> DeserializeSeed<'de> for KeyIdx<'_> {
@@ -409,30 +455,7 @@ fn filter_marker(x: &mut [Option<[f64; 3]>], lp: &Lowpass) -> usize {
     dropped
 }
 
-/// A temporary file holding the IMU records verbatim; removed on drop.
-struct Spill {
-    path: PathBuf,
-}
-
-impl Spill {
-    fn create() -> Result<(Spill, BufWriter<File>)> {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0);
-        let path = std::env::temp_dir().join(format!("vicon-align-{}-{nanos}.ndjson", std::process::id()));
-        let f = File::create(&path).map_err(|e| Error::io(path.display().to_string(), &e))?;
-        Ok((Spill { path }, BufWriter::with_capacity(1 << 16, f)))
-    }
-}
-
-impl Drop for Spill {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-/// One IMU record read back from the spill with the fields vicon-align interpolates.
+/// One IMU record read back in pass 2 with the fields vicon-align interpolates.
 struct ImuRec {
     rec: Record,
     acc: Option<[f64; 3]>,
@@ -445,35 +468,68 @@ fn lerp(a: [f64; 3], b: [f64; 3], w: f64) -> [f64; 3] {
     [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])]
 }
 
-/// IMU pass 1 output: the spill, times, gyroscope and input line numbers.
-type Pass1 = (Spill, Vec<f64>, Vec<[f64; 3]>, Vec<usize>);
+/// Where pass 2 reads the IMU records again: the input file, or a temporary copy of stdin.
+enum Source {
+    File(PathBuf),
+    Copy(cli::TempFile),
+}
 
-fn read_imu<R: BufRead>(imu: &mut Reader<R>) -> Result<Pass1> {
-    let (spill, mut sw) = Spill::create()?;
-    let spill_name = spill.path.display().to_string();
+/// IMU pass 1 output: times, gyroscope, input lines and the source of pass 2.
+struct Pass1 {
+    t: Vec<f64>,
+    gyr: Vec<[f64; 3]>,
+    lines: cli::LineMap,
+    source: Source,
+}
+
+fn read_imu<R: BufRead>(imu: &mut Reader<R>, reread: Option<&Path>) -> Result<Pass1> {
+    let (source, mut copy) = match reread {
+        Some(p) => (Source::File(p.to_owned()), None),
+        None => {
+            let (f, w) = cli::TempFile::create("vicon-align")?;
+            (Source::Copy(f), Some(w))
+        }
+    };
+    let copy_name = match &source {
+        Source::Copy(f) => f.path().display().to_string(),
+        Source::File(p) => p.display().to_string(),
+    };
     let mut t = Vec::new();
     let mut gyr = Vec::new();
-    let mut lines: Vec<usize> = Vec::new();
-    let mut buf = Vec::with_capacity(256);
+    let mut lines = cli::LineMap::default();
+    let mut buf = Vec::with_capacity(1 << 17);
     while let Some(rec) = imu.next_record()? {
+        if t.is_empty()
+            && let Some(p) = reread
+        {
+            let n = frames_estimate(p, rec.to_json_line().len());
+            t.reserve(n);
+            gyr.reserve(n);
+        }
         let g = rec.vec3(schema::GYR).map_err(|m| imu.err(m))?;
         t.push(rec.f64(schema::T).map_err(|m| imu.err(m))?);
         gyr.push(g);
-        lines.push(rec.line_no);
-        buf.clear();
-        rec.write_to(&mut buf);
-        sw.write_all(&buf).map_err(|e| Error::io(spill_name.clone(), &e))?;
+        lines.push(t.len() - 1, rec.line_no);
+        if let Some(w) = &mut copy {
+            rec.write_to(&mut buf);
+            if buf.len() >= 1 << 16 {
+                w.write_all(&buf).map_err(|e| Error::io(copy_name.clone(), &e))?;
+                buf.clear();
+            }
+        }
     }
-    sw.flush().map_err(|e| Error::io(spill_name.clone(), &e))?;
-    drop(sw);
-    Ok((spill, t, gyr, lines))
+    if let Some(mut w) = copy {
+        w.write_all(&buf).map_err(|e| Error::io(copy_name.clone(), &e))?;
+        w.flush().map_err(|e| Error::io(copy_name.clone(), &e))?;
+    }
+    Ok(Pass1 { t, gyr, lines, source })
 }
 
 /// Run the tool on an IMU stream (`imu_input`, `None` = stdin), writing to stdout.
 pub fn run(opts: &Options, imu_input: Option<&Path>) -> Result<()> {
     let reader = cli::reader(imu_input)?;
     let mut w = cli::stdout_writer();
-    let report = align(opts, reader, &mut w)?;
+    let report = align_with(opts, reader, cli::rereadable(imu_input), &mut w)?;
     w.flush()?;
     if let Some(p) = &opts.report {
         cli::write_json(p, &report)?;
@@ -508,24 +564,35 @@ fn check_options(o: &Options) -> Result<()> {
 }
 
 /// Align an IMU stream with the mocap file of `opts`; returns the report.
-pub fn align<R: BufRead, W: Write>(
+pub fn align<R: BufRead, W: Write>(opts: &Options, imu: Reader<R>, out: &mut Writer<W>) -> Result<Report> {
+    align_with(opts, imu, None, out)
+}
+
+/// [`align`], reading the IMU records a second time from `reread` (the IMU input's path, a
+/// regular file) or, when `None`, from a temporary copy made in pass 1.
+pub fn align_with<R: BufRead, W: Write>(
     opts: &Options,
     mut imu: Reader<R>,
+    reread: Option<&Path>,
     out: &mut Writer<W>,
 ) -> Result<Report> {
     check_options(opts)?;
     // The mocap file is read on a second thread while this one reads the IMU (pass 1:
-    // times and gyroscope kept, records spilled verbatim to a temporary file).
+    // times and gyroscope kept, records copied verbatim to a temporary file unless the
+    // input is a file that can be read again).
     let (mocap, pass1) = std::thread::scope(|sc| {
         let h = sc.spawn(|| read_mocap(opts));
-        let p1 = read_imu(&mut imu);
+        let p1 = read_imu(&mut imu, reread);
         let m = h.join().unwrap_or_else(|_| Err(Error::data("internal error: the mocap reader panicked")));
         (m, p1)
     });
     let mocap = mocap?;
-    let (spill, t, gyr, lines) = pass1?;
-    let spill_name = spill.path.display().to_string();
+    let Pass1 { t, gyr, lines, source } = pass1?;
     let imu_name = imu.name().to_owned();
+    let (src_path, src_name) = match &source {
+        Source::File(p) => (p.as_path(), imu_name.clone()),
+        Source::Copy(f) => (f.path(), f.path().display().to_string()),
+    };
     if t.len() < 3 {
         return Err(Error::data_in(imu_name, format!("{} IMU samples: at least 3 are needed", t.len())));
     }
@@ -557,27 +624,28 @@ pub fn align<R: BufRead, W: Write>(
     let m = fit.mapping;
     drop(gyr);
     // Pass 2: one record per mocap frame the IMU covers.
-    let f = File::open(&spill.path).map_err(|e| Error::io(spill_name.clone(), &e))?;
-    let mut src = BufReader::with_capacity(1 << 16, f);
-    let mut next_idx = 0usize; // index of the next record in the spill
+    let f = File::open(src_path).map_err(|e| Error::io(src_name.clone(), &e))?;
+    let mut src = cli::Lines::new(BufReader::with_capacity(1 << 16, f), src_name);
+    let mut next_idx = 0usize; // index of the next record in the source
     let mut win: Vec<(usize, ImuRec)> = Vec::with_capacity(2);
-    let mut line = Vec::with_capacity(256);
-    let mut read_next = |src: &mut BufReader<File>, idx: &mut usize| -> Result<ImuRec> {
-        line.clear();
-        src.read_until(b'\n', &mut line).map_err(|e| Error::io(spill_name.clone(), &e))?;
-        if line.last() == Some(&b'\n') {
-            line.pop();
-        }
-        let ln = lines.get(*idx).copied().unwrap_or(0);
+    let changed = || Error::data_in(imu_name.clone(), "the input changed while it was being read");
+    let read_next = |src: &mut cli::Lines<BufReader<File>>, idx: &mut usize| -> Result<ImuRec> {
+        let ln = lines.line_of(*idx);
+        let t_pass1 = t.get(*idx).copied();
         *idx += 1;
         let at = |m: String| Error::data_at(imu_name.clone(), ln, m);
-        let text = String::from_utf8(std::mem::take(&mut line)).map_err(|_| at("not UTF-8 text".into()))?;
-        let rec = Record::parse(text).map_err(at)?;
+        let Some(line) = src.next_line()? else { return Err(changed()) };
+        let text = String::from_utf8(line.to_vec()).map_err(|_| changed())?;
+        let rec = Record::parse(text).map_err(|_| changed())?;
+        // The same record as in pass 1 (a file rewritten in between is an error).
+        if rec.f64(schema::T).ok().map(f64::to_bits) != t_pass1.map(f64::to_bits) {
+            return Err(changed());
+        }
         Ok(ImuRec {
             acc: rec.vec3_opt(schema::ACC).map_err(at)?,
             gyr: rec.vec3(schema::GYR).map_err(at)?,
             mag: rec.vec3_opt(schema::MAG).map_err(at)?,
-            sat: rec.get::<bool>(schema::SAT).map_err(at)?,
+            sat: rec.bool_opt(schema::SAT).map_err(at)?,
             rec,
         })
     };
@@ -751,6 +819,26 @@ mod tests {
             assert!(r.has("k") && r.has("acc"));
         }
         assert!(worst_q.to_degrees() < 1.0, "worst ref_q error {} deg", worst_q.to_degrees());
+    }
+
+    #[test]
+    fn markers_fast_path_agrees_with_serde() {
+        let names: Vec<String> = ["O", "X", "Y"].iter().map(|s| s.to_string()).collect();
+        for raw in [
+            r#"{"O":[1,2,3],"X":null,"Z":[1],"Y":[0.5,-1e-3,2E2]}"#,
+            r#"{"O":[1,2,3]}"#,
+            r#"{"O":[1,2],"X":null}"#,
+            r#"{"O":"a"}"#,
+            r#"{"O":[1,2,3],"O":[4,5,6]}"#,
+            r#"{"O":[1e999,2,3]}"#,
+            r#"{ "O" : [1, 2, 3] , "X":[1,2,3],"Y":[1,2,3]}"#,
+            r#"{"OA":[1,2,3],"X":[1,2,3]}"#,
+            "null",
+            "[1,2,3]",
+            "{}",
+        ] {
+            assert_eq!(parse_markers(raw, &names), parse_markers_serde(raw, &names), "{raw}");
+        }
     }
 
     #[test]

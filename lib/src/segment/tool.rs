@@ -17,7 +17,7 @@ use serde::Serialize;
 use super::events::Reference;
 use super::postprocess::{Change, Interval};
 use super::{Label, Params, Segmentation};
-use crate::cli::{self, Lines, TempFile};
+use crate::cli::{self, LineMap, Lines, TempFile};
 use crate::error::{Error, Result};
 use crate::schema::{GYR, MOVEMENT, MOVING, PHASE, TASK};
 use crate::stream::Record;
@@ -44,9 +44,8 @@ pub struct Recording {
     source: Source,
     /// Records that already have an output field, by sample index.
     reparse: Vec<usize>,
-    /// `(sample, line)` at the first sample and after each skipped blank line: sample `i ≥
-    /// s` of the last mark `(s, l)` at or before it is on line `l + i − s`.
-    marks: Vec<(usize, usize)>,
+    /// Input line of each sample.
+    lines: LineMap,
     /// Bytes of record text (trimmed lines), to check that pass 2 reads the same records.
     text_bytes: u64,
 }
@@ -68,7 +67,7 @@ impl Recording {
             gyr: Vec::new(),
             source,
             reparse: Vec::new(),
-            marks: Vec::new(),
+            lines: LineMap::default(),
             text_bytes: 0,
         };
         let mut buf = Vec::with_capacity(1 << 17);
@@ -76,9 +75,7 @@ impl Recording {
             let i = rec.t.len();
             rec.t.push(x.f64("t").map_err(|m| r.err(m))?);
             rec.gyr.push(x.vec3(GYR).map_err(|m| r.err(m))?);
-            if rec.marks.last().is_none_or(|&(s, l)| l + (i - s) != x.line_no) {
-                rec.marks.push((i, x.line_no));
-            }
+            rec.lines.push(i, x.line_no);
             let start = buf.len();
             x.write_to(&mut buf);
             rec.text_bytes += (buf.len() - start - 1) as u64;
@@ -107,11 +104,7 @@ impl Recording {
 
     /// Input line of sample `i`.
     pub fn line_of(&self, i: usize) -> usize {
-        let k = self.marks.partition_point(|&(s, _)| s <= i);
-        match k.checked_sub(1).and_then(|k| self.marks.get(k)) {
-            Some(&(s, l)) => l + (i - s),
-            None => 0,
-        }
+        self.lines.line_of(i)
     }
 
     /// Whether the record may carry an output field: a cheap scan of its text for the
