@@ -175,34 +175,36 @@ mod scan {
             self.eat(b'"')?;
             Some((s, s + n))
         }
-        fn digits(&mut self) -> usize {
-            let n = self.b.get(self.i..).map_or(0, |r| r.iter().take_while(|c| c.is_ascii_digit()).count());
-            self.i += n;
-            n
-        }
         fn number(&mut self) -> Option<()> {
-            let s = self.i;
-            let _ = self.eat(b'-');
-            match self.peek()? {
-                b'0' => self.i += 1,
-                b'1'..=b'9' => {
-                    self.digits();
-                }
+            let b = self.b.get(self.i..)?;
+            let digits =
+                |j: usize| b.get(j..).map_or(0, |r| r.iter().take_while(|c| c.is_ascii_digit()).count());
+            let mut j = usize::from(b.first() == Some(&b'-'));
+            match b.get(j)? {
+                b'0' => j += 1,
+                b'1'..=b'9' => j += digits(j),
                 _ => return None,
             }
-            if self.eat(b'.').is_some() && self.digits() == 0 {
-                return None;
-            }
-            if matches!(self.peek(), Some(b'e' | b'E')) {
-                self.i += 1;
-                if matches!(self.peek(), Some(b'+' | b'-')) {
-                    self.i += 1;
-                }
-                if !(1..=2).contains(&self.digits()) {
+            if b.get(j) == Some(&b'.') {
+                let n = digits(j + 1);
+                if n == 0 {
                     return None;
                 }
+                j += 1 + n;
             }
-            (self.i - s <= MAX_NUMBER).then_some(())
+            if matches!(b.get(j), Some(b'e' | b'E')) {
+                j += 1;
+                if matches!(b.get(j), Some(b'+' | b'-')) {
+                    j += 1;
+                }
+                let n = digits(j);
+                if !(1..=2).contains(&n) {
+                    return None;
+                }
+                j += n;
+            }
+            self.i += j;
+            (j <= MAX_NUMBER).then_some(())
         }
         fn literal(&mut self, w: &[u8]) -> Option<()> {
             self.b.get(self.i..self.i + w.len()).filter(|x| *x == w)?;
