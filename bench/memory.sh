@@ -9,6 +9,17 @@
 MEM_TASKS=${MEM_TASKS:-1087}
 MEM=$TMP/memory
 mkdir -p "$MEM"
+# Disk: the recording (≈ 1 MB a task of NDJSON, plus ≈ 0.75 MB a task of truth while it is
+# written) and, since vicon-align and dynamos-segment read the pipe, their temporary copies
+# of it in $TMPDIR (≈ 1.7 MB a task together). Refuse rather than fill the disk.
+need_mb=$((MEM_TASKS * 4))
+for d in "$MEM" "${TMPDIR:-/tmp}"; do
+  avail_mb=$(df -Pm "$d" | awk 'NR == 2 { print $4 }')
+  if [ -n "$avail_mb" ] && [ "$avail_mb" -lt "$need_mb" ]; then
+    echo "memory: $d has $avail_mb MB free, $MEM_TASKS tasks need about $need_mb MB; skipped (set MEM_TASKS lower)"
+    return 0 2> /dev/null || exit 0
+  fi
+done
 MEM_REC=$MEM/sim_${MEM_TASKS}/s01_t1
 if [ ! -s "$MEM_REC/mocap.ndjson" ] || [ ! -s "$MEM/cal.json" ]; then
   rm -rf "$MEM/sim_${MEM_TASKS}"
