@@ -64,6 +64,8 @@ pub struct Record {
     /// A field of the line was replaced or a field removed (otherwise new fields were only
     /// appended and the line can be written as it is up to its closing brace).
     replaced: bool,
+    /// `t` as the reader checked it (`f64("t")` of the unchanged record), so it is parsed once.
+    t: Option<f64>,
 }
 
 /// Map key that borrows from the line when it has no escape sequences.
@@ -487,6 +489,11 @@ impl Record {
 
     /// Required finite number.
     pub fn f64(&self, key: &str) -> std::result::Result<f64, String> {
+        if key == "t"
+            && let Some(t) = self.t
+        {
+            return Ok(t);
+        }
         if let Some(x) = self.raw(key).and_then(num) {
             return Ok(x);
         }
@@ -561,6 +568,9 @@ impl Record {
     }
 
     fn put(&mut self, key: &'static str, value: Text) {
+        if key == "t" {
+            self.t = None;
+        }
         if self.fields.capacity() < 16 {
             self.fields.reserve(16 - self.fields.len().min(16));
         }
@@ -607,6 +617,7 @@ impl Record {
             }
             self.modified = true;
             self.replaced = true;
+            self.t = None;
         }
     }
 
@@ -778,6 +789,7 @@ impl<R: BufRead> Reader<R> {
             rec.line_no = self.line_no;
             if self.require_t {
                 let t = rec.f64("t").map_err(|m| self.err(m))?;
+                rec.t = Some(t);
                 if let Some(prev) = self.last_t
                     && t <= prev
                 {
@@ -896,6 +908,16 @@ mod tests {
         r.set("t", &1.0);
         r.set("x", &[f64::NAN, 1.0, f64::INFINITY]);
         assert_eq!(r.to_json_line(), r#"{"t":1.0,"x":[null,1.0,null]}"#);
+    }
+
+    #[test]
+    fn the_checked_time_follows_set_and_remove() {
+        let mut r = read("{\"t\":0.5,\"x\":1}\n").unwrap().remove(0);
+        assert_eq!(r.f64("t").unwrap(), 0.5);
+        r.set("t", &2.0);
+        assert_eq!(r.f64("t").unwrap(), 2.0);
+        r.remove("t");
+        assert_eq!(r.f64("t").unwrap_err(), "missing field `t`");
     }
 
     #[test]
