@@ -16,7 +16,7 @@ shell pipe of the tools:
 
 gravity removed by the mean of the first static minute in the sensor frame (the cart does not rotate),
 slides found by template matching (thesis §2.3.3, points placed by the documented rule of
-docs/slide-segment.md), each slide double-integrated from rest, and only then brought onto the mocap
+docs/slide-segment.md, each slide's start refined on its own signal), each slide double-integrated from rest, and only then brought onto the mocap
 clock, where \`score slides\` compares the final displacement with the mocap's between the same instants.
 
 **These are results on simulated data**, not the thesis's workbench recordings (not public). They are
@@ -39,7 +39,7 @@ The simulated sensor is better than a real one in the ways that matter here: its
 ideal integrating sensor with calibrated scale and white noise only, the cart runs on perfectly
 straight rails and the simulated markers have sub-millimetre noise, so the remaining error is
 millimetres. With a spread that small, a systematic offset of a fraction of a millimetre (the start
-point one sample early, the residual ring-down at the end point) is enough to make the paired t-test
+point one sample early at rest, the residual ring-down at the end point) is enough to make the paired t-test
 significant even though the error is ten times below the thesis's: significance here measures
 the spread, not the size of the error.
 

@@ -47,6 +47,9 @@ pub struct SlideParams {
     pub end_level: f64,
     /// A slide whose window correlates with the template below this Pearson r is an error.
     pub min_r: f64,
+    /// Refine each slide's automatic start within this many samples of the mapped one (0:
+    /// the thesis's fixed mapping).
+    pub refine_start: usize,
 }
 
 impl Default for SlideParams {
@@ -59,6 +62,7 @@ impl Default for SlideParams {
             end: Point::Auto,
             end_level: 0.01,
             min_r: 0.5,
+            refine_start: 8,
         }
     }
 }
@@ -354,6 +358,21 @@ fn impact_time(pts: &[(f64, f64)], sigma: f64, dt: f64) -> Option<(f64, &'static
     Some((t0 - s, "oscillator"))
 }
 
+/// The slide's own last sample at rest near the template's start `mapped`: the sample
+/// before the first of two consecutive samples above `low` within `reach` samples of it
+/// (two, so one noisy sample cannot start a slide). The template's start is right on
+/// average, but each slide's acceleration phase differs by a few milliseconds (its
+/// distance and friction), and averaging smears the template's step over ±1 sample; the
+/// slide's own signal puts its start within one sample. `mapped` when nothing is found.
+pub fn refine_start(x: &[f64], mapped: usize, low: f64, reach: usize) -> usize {
+    if reach == 0 {
+        return mapped;
+    }
+    let lo = mapped.saturating_sub(reach).max(1);
+    let hi = (mapped + reach).min(x.len().saturating_sub(2));
+    (lo..=hi).find(|&i| x[i] > low && x[i + 1] > low).map_or(mapped, |i| i - 1)
+}
+
 /// Segment a signal norm `x` (uniform sample interval `dt`) into `p.count` slides.
 pub fn segment(x: &[f64], dt: f64, p: &SlideParams) -> Result<SlideSegmentation, String> {
     if p.count == 0 {
@@ -433,8 +452,12 @@ pub fn segment(x: &[f64], dt: f64, p: &SlideParams) -> Result<SlideSegmentation,
     let mut slides = Vec::with_capacity(p.count);
     for (j, &k) in lags.iter().enumerate() {
         let r = pearson(&tpl.norm, &x[k..k + tpl.norm.len()]);
-        let s =
-            Slide { slide: j + 1, start: k + tpl.start, end: k + tpl.end, centre: k + half, corr: c[k], r };
+        let mut start = k + tpl.start;
+        if let (Some(plateau), Point::Auto) = (tpl.plateau, p.start) {
+            let low = tpl.rest + START_LEVEL * (plateau - tpl.rest);
+            start = refine_start(x, start, low, p.refine_start);
+        }
+        let s = Slide { slide: j + 1, start, end: k + tpl.end, centre: k + half, corr: c[k], r };
         if r.is_nan() || r < p.min_r {
             return Err(format!(
                 "slide {} (collision at sample {}) matches the template with r = {r:.3} < --min-r {}: \
@@ -481,6 +504,17 @@ mod tests {
         assert_eq!(best_maxima(&x, 4, 2, 0), vec![1, 3, 6, 8]);
         // Margin 2 excludes index 1 and 8.
         assert_eq!(best_maxima(&x, 2, 1, 2), vec![3, 6]);
+    }
+
+    #[test]
+    fn refine_start_finds_the_last_rest_sample_near_the_mapped_one() {
+        // Rest, one noisy sample at 3, the step from 6 on.
+        let x = [0.0, 0.0, 0.0, 0.9, 0.0, 0.0, 2.0, 2.0, 2.0, 2.0];
+        assert_eq!(refine_start(&x, 4, 0.5, 3), 5);
+        assert_eq!(refine_start(&x, 7, 0.5, 3), 5);
+        // Out of reach, or off: the mapped start stays.
+        assert_eq!(refine_start(&x, 1, 0.5, 2), 1);
+        assert_eq!(refine_start(&x, 4, 0.5, 0), 4);
     }
 
     #[test]

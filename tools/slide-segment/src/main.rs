@@ -44,6 +44,10 @@ struct Args {
     /// A slide whose window correlates with the template below this Pearson r is an error.
     #[arg(long, default_value_t = 0.5)]
     min_r: f64,
+    /// Move each slide's automatic start to the slide's own last sample at rest within N
+    /// samples of the template's (0: the thesis's fixed mapping of the template points).
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    refine_start: usize,
     /// Write the template (`t` from its centre, s; `norm`, m/s²) as NDJSON to FILE.
     #[arg(long, value_name = "FILE")]
     template: Option<PathBuf>,
@@ -64,6 +68,7 @@ fn main() -> ExitCode {
             end: point(a.end),
             end_level: a.end_level,
             min_r: a.min_r,
+            refine_start: a.refine_start,
         },
         field: a.field,
         template: a.template,
