@@ -54,7 +54,7 @@ pub fn input_name(path: Option<&Path>) -> String {
 }
 
 /// Open an input for buffered reading; `None` or `-` is standard input.
-pub fn open_input(path: Option<&Path>) -> Result<(String, Box<dyn BufRead>)> {
+pub fn open_input(path: Option<&Path>) -> Result<(String, Box<dyn BufRead + Send>)> {
     let name = input_name(path);
     match path {
         Some(p) if p.as_os_str() != "-" => {
@@ -65,10 +65,12 @@ pub fn open_input(path: Option<&Path>) -> Result<(String, Box<dyn BufRead>)> {
     }
 }
 
-/// A record reader on a path or standard input.
-pub fn reader(path: Option<&Path>) -> Result<Reader<Box<dyn BufRead>>> {
+/// A record reader on a path or standard input, parsing ahead on a thread of its own
+/// ([`Reader::prefetch`]; `IMUTRAJ_PREFETCH=0` in the environment keeps it on the tool's).
+pub fn reader(path: Option<&Path>) -> Result<Reader<Box<dyn BufRead + Send>>> {
     let (name, r) = open_input(path)?;
-    Ok(Reader::new(r, name))
+    let r = Reader::new(r, name);
+    if std::env::var_os("IMUTRAJ_PREFETCH").is_some_and(|v| v == "0") { Ok(r) } else { r.prefetch() }
 }
 
 /// A record writer on standard output.
@@ -101,7 +103,7 @@ pub fn filter<T: Serialize>(
     input: Option<&Path>,
     report: Option<&Path>,
     process: impl FnOnce(
-        &mut Reader<Box<dyn BufRead>>,
+        &mut Reader<Box<dyn BufRead + Send>>,
         Writer<BufWriter<std::io::StdoutLock<'static>>>,
     ) -> Result<T>,
 ) -> Result<()> {

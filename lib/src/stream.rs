@@ -24,6 +24,10 @@ use crate::error::{Error, Result};
 /// unbounded allocation.
 pub const DEFAULT_MAX_LINE: usize = 16 << 20;
 
+/// First allocation of a record's buffer of set values, bytes: four 3-vectors of
+/// shortest-round-trip floats (≈ 60 bytes each) without a second allocation.
+const OWN_CAPACITY: usize = 512;
+
 /// Where the text of a key or value lives.
 #[derive(Debug, Clone)]
 enum Text {
@@ -42,7 +46,17 @@ struct Field {
     key: Text,
     /// Whether `key` is already JSON-escaped text including its quotes.
     key_is_json: bool,
+    /// [`key_tag`] of the key, or 0 for an escaped key (compared in full).
+    tag: u32,
     value: Text,
+}
+
+/// A key's length and first and last bytes, never 0: most lookups of a present key compare
+/// one word per field before the one whose key they compare in full.
+fn key_tag(key: &[u8]) -> u32 {
+    let first = u32::from(key.first().copied().unwrap_or(0));
+    let last = u32::from(key.last().copied().unwrap_or(0));
+    (1 << 31) | ((key.len() as u32 & 0x7fff) << 16) | (first << 8) | last
 }
 
 /// One stream sample: a JSON object whose fields keep their original text and order.
@@ -66,6 +80,14 @@ pub struct Record {
     replaced: bool,
     /// `t` as the reader checked it (`f64("t")` of the unchanged record), so it is parsed once.
     t: Option<f64>,
+    /// A one-word filter of the keys present ([`key_bit`] of each, all bits when a key was
+    /// escaped): a lookup of an absent key, as every new field's `set` is, stops here.
+    key_bits: u64,
+}
+
+/// A key's bit in [`Record::key_bits`]: a 6-bit hash of its length and last byte.
+fn key_bit(key: &[u8]) -> u64 {
+    1u64 << ((key.len() * 7 + usize::from(key.last().copied().unwrap_or(0))) & 63)
 }
 
 /// Map key that borrows from the line when it has no escape sequences.
@@ -153,6 +175,27 @@ mod scan {
         matches!(c, b' ' | b'\t' | b'\n' | b'\r')
     }
 
+    /// The end of the run of ASCII digits of `b` that starts at `j`. Most of a stream's
+    /// bytes are digits, so eight are tested at once: `x ^ 0x30…` turns a digit into
+    /// 0..=9, and a byte `y` is not a digit when `y >= 10` or its top bit is set, which is
+    /// the top bit of `y + 0x76` or of `y`. A carry out of a byte only happens when its own
+    /// top bit is already set, and it goes to later bytes, so the first flagged byte is
+    /// exact.
+    pub(super) fn digits(b: &[u8], mut j: usize) -> usize {
+        const ONES: u64 = 0x0101_0101_0101_0101;
+        while let Some(chunk) = b.get(j..j + 8) {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(chunk);
+            let y = u64::from_le_bytes(w) ^ (ONES * 0x30);
+            let flagged = (y.wrapping_add(ONES * 0x76) | y) & (ONES * 0x80);
+            if flagged != 0 {
+                return j + (flagged.trailing_zeros() / 8) as usize;
+            }
+            j += 8;
+        }
+        j + b.get(j..).map_or(0, |r| r.iter().take_while(|c| c.is_ascii_digit()).count())
+    }
+
     impl S<'_> {
         fn peek(&self) -> Option<u8> {
             self.b.get(self.i).copied()
@@ -178,41 +221,69 @@ mod scan {
             Some((s, s + n))
         }
         fn number(&mut self) -> Option<()> {
-            let b = self.b.get(self.i..)?;
-            let digits =
-                |j: usize| b.get(j..).map_or(0, |r| r.iter().take_while(|c| c.is_ascii_digit()).count());
-            let mut j = usize::from(b.first() == Some(&b'-'));
+            let b = self.b;
+            let start = self.i;
+            let mut j = start + usize::from(b.get(start) == Some(&b'-'));
             match b.get(j)? {
                 b'0' => j += 1,
-                b'1'..=b'9' => j += digits(j),
+                b'1'..=b'9' => j = digits(b, j + 1),
                 _ => return None,
             }
             if b.get(j) == Some(&b'.') {
-                let n = digits(j + 1);
-                if n == 0 {
+                let k = digits(b, j + 1);
+                if k == j + 1 {
                     return None;
                 }
-                j += 1 + n;
+                j = k;
             }
             if matches!(b.get(j), Some(b'e' | b'E')) {
                 j += 1;
                 if matches!(b.get(j), Some(b'+' | b'-')) {
                     j += 1;
                 }
-                let n = digits(j);
-                if !(1..=2).contains(&n) {
+                let k = digits(b, j);
+                if !(1..=2).contains(&(k - j)) {
                     return None;
                 }
-                j += n;
+                j = k;
             }
-            self.i += j;
-            (j <= MAX_NUMBER).then_some(())
+            self.i = j;
+            (j - start <= MAX_NUMBER).then_some(())
         }
         fn literal(&mut self, w: &[u8]) -> Option<()> {
             self.b.get(self.i..self.i + w.len()).filter(|x| *x == w)?;
             self.i += w.len();
             Some(())
         }
+        /// A top-level value. Numbers and compact arrays of numbers (nearly every value of a
+        /// stream) are scanned here without the recursive descent; anything else, or an
+        /// array with whitespace or other elements, is rescanned by [`S::value`].
+        fn field_value(&mut self) -> Option<()> {
+            match self.peek()? {
+                b'-' | b'0'..=b'9' => self.number(),
+                b'[' => {
+                    let start = self.i;
+                    self.i += 1;
+                    loop {
+                        if !matches!(self.peek(), Some(b'-' | b'0'..=b'9')) || self.number().is_none() {
+                            break;
+                        }
+                        match self.peek() {
+                            Some(b',') => self.i += 1,
+                            Some(b']') => {
+                                self.i += 1;
+                                return Some(());
+                            }
+                            _ => break,
+                        }
+                    }
+                    self.i = start;
+                    self.value(0)
+                }
+                _ => self.value(0),
+            }
+        }
+
         fn value(&mut self, depth: usize) -> Option<()> {
             match self.peek()? {
                 b'"' => self.string().map(|_| ()),
@@ -280,7 +351,8 @@ mod scan {
 
     /// Fields of a one-line JSON object, and whether it is compact (no whitespace between
     /// its top-level tokens). `None`: let serde_json parse it.
-    pub(super) fn object(line: &str, fields: &mut Vec<Field>) -> Option<bool> {
+    /// The second value is the key filter of the fields ([`super::key_bit`]).
+    pub(super) fn object(line: &str, fields: &mut Vec<Field>) -> Option<(bool, u64)> {
         let mut s = S { b: line.as_bytes(), i: 0 };
         s.ws();
         s.eat(b'{')?;
@@ -291,7 +363,7 @@ mod scan {
             loop {
                 let (k0, k1) = s.string()?;
                 let key = &s.b[k0..k1];
-                let bit = 1u64 << ((key.len() * 7 + usize::from(key.last().copied().unwrap_or(0))) & 63);
+                let bit = super::key_bit(key);
                 let repeat = seen & bit != 0;
                 seen |= bit;
                 if repeat
@@ -306,10 +378,11 @@ mod scan {
                 s.eat(b':')?;
                 compact &= !s.ws();
                 let v0 = s.i;
-                s.value(0)?;
+                s.field_value()?;
                 fields.push(Field {
                     key: Text::Line(k0..k1),
                     key_is_json: false,
+                    tag: super::key_tag(key),
                     value: Text::Line(v0..s.i),
                 });
                 compact &= !s.ws();
@@ -327,7 +400,7 @@ mod scan {
             }
         }
         s.ws();
-        (s.i == s.b.len()).then_some(compact)
+        (s.i == s.b.len()).then_some((compact, seen))
     }
 }
 
@@ -376,9 +449,9 @@ impl Record {
     /// caller adds input and line.
     pub fn parse(line: String) -> std::result::Result<Record, String> {
         let mut fields = Vec::with_capacity(16);
-        if let Some(compact) = scan::object(&line, &mut fields) {
+        if let Some((compact, key_bits)) = scan::object(&line, &mut fields) {
             let n_line = fields.len();
-            return Ok(Record { line, fields, n_line, compact, ..Record::default() });
+            return Ok(Record { line, fields, n_line, compact, key_bits, ..Record::default() });
         }
         Self::parse_serde(line)
     }
@@ -392,20 +465,20 @@ impl Record {
             let entries: Entries = serde_json::from_str(&line).map_err(json_msg)?;
             for (k, raw) in entries.0 {
                 let value = Text::Line(offset_in(&line, raw.get()));
-                let (key, key_is_json) = match k {
-                    Key::Borrowed(s) => (Text::Line(offset_in(&line, s)), false),
+                let (key, key_is_json, tag) = match k {
+                    Key::Borrowed(s) => (Text::Line(offset_in(&line, s)), false, key_tag(s.as_bytes())),
                     Key::Owned(s) => {
                         let start = own.len();
                         // Keep escaped text so it is written back as valid JSON.
                         serde_json::to_writer(&mut own, &s).map_err(|e| e.to_string())?;
-                        (Text::Own(start..own.len()), true)
+                        (Text::Own(start..own.len()), true, 0)
                     }
                 };
-                fields.push(Field { key, key_is_json, value });
+                fields.push(Field { key, key_is_json, tag, value });
             }
         }
         let n_line = fields.len();
-        Ok(Record { line, own, fields, n_line, ..Record::default() })
+        Ok(Record { line, own, fields, n_line, key_bits: u64::MAX, ..Record::default() })
     }
 
     fn bytes<'s>(&'s self, t: &'s Text) -> &'s [u8] {
@@ -437,13 +510,18 @@ impl Record {
 
     fn find(&self, key: &str) -> Option<usize> {
         let kb = key.as_bytes();
+        if self.key_bits & key_bit(kb) == 0 {
+            return None;
+        }
+        let tag = key_tag(kb);
         let line = self.line.as_bytes();
-        self.fields.iter().position(|f| match &f.key {
-            Text::Line(r) => {
-                r.len() == kb.len() && line.get(r.clone()).is_some_and(|k| k.first() == kb.first() && k == kb)
-            }
-            Text::Static(s) => s.len() == kb.len() && s.as_bytes() == kb,
-            Text::Own(_) => self.key_eq(f, key),
+        self.fields.iter().position(|f| {
+            (f.tag == tag || f.tag == 0)
+                && match &f.key {
+                    Text::Line(r) => line.get(r.clone()) == Some(kb),
+                    Text::Static(s) => s.as_bytes() == kb,
+                    Text::Own(_) => self.key_eq(f, key),
+                }
         })
     }
 
@@ -580,7 +658,11 @@ impl Record {
                 self.replaced |= i < self.n_line;
                 self.fields[i].value = value;
             }
-            None => self.fields.push(Field { key: Text::Static(key), key_is_json: false, value }),
+            None => {
+                self.key_bits |= key_bit(key.as_bytes());
+                let tag = key_tag(key.as_bytes());
+                self.fields.push(Field { key: Text::Static(key), key_is_json: false, tag, value });
+            }
         }
     }
 
@@ -588,7 +670,7 @@ impl Record {
     /// last. Non-finite floats serialise as `null` (unknown), never as invalid JSON.
     pub fn set<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) {
         if self.own.capacity() == 0 {
-            self.own.reserve(256);
+            self.own.reserve(OWN_CAPACITY);
         }
         let start = self.own.len();
         // Writing into a buffer through serde_json cannot fail for our value types; if a
@@ -597,6 +679,30 @@ impl Record {
             self.own.truncate(start);
             self.own.extend_from_slice(b"null");
         }
+        self.put(key, Text::Own(start..self.own.len()));
+    }
+
+    /// [`Record::set`] of a slice of floats, the hot path of every tool's output: the same
+    /// bytes as serde_json writes (its own formatter, `null` for a non-finite element),
+    /// without a serializer in between.
+    pub fn set_f64s(&mut self, key: &'static str, v: &[f64]) {
+        if self.own.capacity() == 0 {
+            self.own.reserve(OWN_CAPACITY);
+        }
+        let start = self.own.len();
+        let mut fmt = zmij::Buffer::new();
+        self.own.push(b'[');
+        for (i, x) in v.iter().enumerate() {
+            if i > 0 {
+                self.own.push(b',');
+            }
+            if x.is_finite() {
+                self.own.extend_from_slice(fmt.format_finite(*x).as_bytes());
+            } else {
+                self.own.extend_from_slice(b"null");
+            }
+        }
+        self.own.push(b']');
         self.put(key, Text::Own(start..self.own.len()));
     }
 
@@ -703,26 +809,50 @@ impl<T: BufRead + ?Sized> BufReadDyn for T {}
 
 /// Reads records from a `BufRead`, one per line, with exact line numbers.
 pub struct Reader<R> {
-    src: R,
+    /// The source; `None` once it moved to the thread of [`Reader::prefetch`].
+    src: Option<R>,
     name: String,
     line_no: usize,
     buf: Vec<u8>,
     max_line: usize,
     require_t: bool,
     last_t: Option<f64>,
+    pre: Option<Prefetch>,
+}
+
+/// Records a prefetching reader takes from its thread in one message.
+const PREFETCH_BATCH: usize = 128;
+/// Messages in flight between the thread and the tool: with [`PREFETCH_BATCH`], at most
+/// about 1 000 records (≈ 1.5 MB) are held ahead of the tool.
+const PREFETCH_QUEUE: usize = 8;
+
+/// One message of the reading thread: the next records in order, and after the last of
+/// them, when the input ended, the end: its line count, or the error that stopped it.
+struct Batch {
+    records: Vec<Record>,
+    end: Option<Result<usize>>,
+}
+
+/// The tool's side of [`Reader::prefetch`].
+struct Prefetch {
+    rx: std::sync::mpsc::Receiver<Batch>,
+    cur: std::vec::IntoIter<Record>,
+    end: Option<Result<usize>>,
+    finished: bool,
 }
 
 impl<R: BufRead> Reader<R> {
     /// `name` is what error messages call this input (`<stdin>` or a path).
     pub fn new(src: R, name: impl Into<String>) -> Self {
         Reader {
-            src,
+            src: Some(src),
             name: name.into(),
             line_no: 0,
             buf: Vec::with_capacity(512),
             max_line: DEFAULT_MAX_LINE,
             require_t: true,
             last_t: None,
+            pre: None,
         }
     }
 
@@ -756,10 +886,14 @@ impl<R: BufRead> Reader<R> {
     /// The next record, `None` at end of input. Blank lines are skipped (they hold no
     /// sample); an unterminated last line is read like any other.
     pub fn next_record(&mut self) -> Result<Option<Record>> {
+        if let Some(p) = self.pre.as_mut() {
+            return p.next(&self.name, &mut self.line_no);
+        }
+        let Some(src) = self.src.as_mut() else { return Ok(None) };
         loop {
             self.buf.clear();
             let limit = self.max_line as u64 + 1;
-            let mut bounded = std::io::Read::take(&mut self.src as &mut dyn BufReadDyn, limit);
+            let mut bounded = std::io::Read::take(src as &mut dyn BufReadDyn, limit);
             let n = bounded.read_until(b'\n', &mut self.buf).map_err(|e| Error::io(self.name.clone(), &e))?;
             if n == 0 {
                 return Ok(None);
@@ -801,7 +935,106 @@ impl<R: BufRead> Reader<R> {
             return Ok(Some(rec));
         }
     }
+}
 
+/// Parsing ahead on a second core. A filter spends about half its time splitting and
+/// parsing lines; with the machine's other core doing it, the tool's own work overlaps the
+/// parsing of the next records. Order, line numbers and errors are those of the plain
+/// reader: the thread runs the same [`Reader::next_record`] and hands over its records in
+/// order, then the end of the input or the error that stopped it.
+impl<R: BufRead + Send + 'static> Reader<R> {
+    /// Move the reading and parsing to a background thread (call it after the other
+    /// settings). At most about 1 000 records are parsed ahead, so memory stays bounded; on
+    /// a live stream, records reach the tool in batches of up to 128. The thread ends at
+    /// the end of the input, at an error, or when the reader is dropped.
+    pub fn prefetch(mut self) -> Result<Self> {
+        let Some(src) = self.src.take() else { return Ok(self) };
+        let mut inner = Reader {
+            src: Some(src),
+            name: self.name.clone(),
+            line_no: self.line_no,
+            buf: Vec::with_capacity(512),
+            max_line: self.max_line,
+            require_t: self.require_t,
+            last_t: self.last_t,
+            pre: None,
+        };
+        let (tx, rx) = std::sync::mpsc::sync_channel(PREFETCH_QUEUE);
+        std::thread::Builder::new()
+            .name("imutraj-reader".into())
+            .spawn(move || {
+                loop {
+                    let mut records = Vec::with_capacity(PREFETCH_BATCH);
+                    let mut end = None;
+                    while records.len() < PREFETCH_BATCH {
+                        match inner.next_record() {
+                            Ok(Some(r)) => records.push(r),
+                            Ok(None) => {
+                                end = Some(Ok(inner.line_no));
+                                break;
+                            }
+                            Err(e) => {
+                                end = Some(Err(e));
+                                break;
+                            }
+                        }
+                    }
+                    let last = end.is_some();
+                    // A closed receiver: the tool stopped reading (finished or failed).
+                    if tx.send(Batch { records, end }).is_err() || last {
+                        return;
+                    }
+                }
+            })
+            .map_err(|e| Error::io(self.name.clone(), &e))?;
+        self.pre = Some(Prefetch { rx, cur: Vec::new().into_iter(), end: None, finished: false });
+        Ok(self)
+    }
+}
+
+impl Prefetch {
+    fn next(&mut self, name: &str, line_no: &mut usize) -> Result<Option<Record>> {
+        loop {
+            if let Some(r) = self.cur.next() {
+                *line_no = r.line_no;
+                return Ok(Some(r));
+            }
+            if self.finished {
+                return Ok(None);
+            }
+            if let Some(end) = self.end.take() {
+                self.finished = true;
+                return match end {
+                    Ok(n) => {
+                        *line_no = n;
+                        Ok(None)
+                    }
+                    Err(e) => {
+                        *line_no = e.line.unwrap_or(*line_no);
+                        Err(e)
+                    }
+                };
+            }
+            match self.rx.recv() {
+                Ok(b) => {
+                    self.cur = b.records.into_iter();
+                    self.end = b.end;
+                }
+                // The thread ended without an end message: it panicked (a bug).
+                Err(_) => {
+                    self.finished = true;
+                    return Err(Error::data_at(
+                        name,
+                        *line_no + 1,
+                        "internal error: the reading thread stopped",
+                    ));
+                }
+            }
+        }
+    }
+}
+
+impl<R: BufRead> Reader<R> {
     /// Read every remaining record (for tools that need a whole recording).
     pub fn read_all(&mut self) -> Result<Vec<Record>> {
         let mut v = Vec::new();
@@ -1076,6 +1309,93 @@ mod tests {
             let back = Record::parse(r.to_json_line()).unwrap();
             proptest::prop_assert_eq!(back.f64("t").unwrap().to_bits(), x.to_bits());
         }
+
+        #[test]
+        fn set_f64s_writes_what_serde_writes(v in proptest::collection::vec(proptest::num::f64::ANY, 0..6)) {
+            let line = r#"{"t":1,"x":[0]}"#.to_owned();
+            let (mut a, mut b) = (Record::parse(line.clone()).unwrap(), Record::parse(line).unwrap());
+            a.set("x", v.as_slice());
+            b.set_f64s("x", &v);
+            a.set("y", v.as_slice());
+            b.set_f64s("y", &v);
+            proptest::prop_assert_eq!(a.to_json_line(), b.to_json_line());
+        }
+    }
+
+    #[test]
+    fn digit_runs_are_found_eight_bytes_at_a_time() {
+        // Every byte value at every position of a 19-byte run of digits, against the
+        // byte-by-byte definition.
+        let naive = |b: &[u8], j: usize| j + b[j..].iter().take_while(|c| c.is_ascii_digit()).count();
+        for pos in 0..19 {
+            for c in 0..=255u8 {
+                let mut b = b"1234567890123456789".to_vec();
+                b[pos] = c;
+                for start in [0, 1, 5] {
+                    assert_eq!(scan::digits(&b, start), naive(&b, start), "byte {c} at {pos} from {start}");
+                }
+            }
+        }
+        assert_eq!(scan::digits(b"", 0), 0);
+        assert_eq!(scan::digits(b"12", 2), 2);
+    }
+
+    /// A stream of `n` records with blank lines, `\r\n` endings and, when asked, a bad line.
+    fn long_stream(n: usize, bad_at: Option<usize>) -> String {
+        let mut s = String::new();
+        for i in 0..n {
+            if Some(i) == bad_at {
+                s.push_str("{\"t\":oops}\n");
+            } else if i % 97 == 5 {
+                s.push_str("\n  \r\n");
+            }
+            s.push_str(&format!("{{\"t\":{i},\"acc\":[{i}.5,-0.0,1e-3]}}\r\n"));
+        }
+        s.push_str("\n\n");
+        s
+    }
+
+    /// What a reader gives, record by record: lines, texts, and how it ends.
+    fn drain<R: BufRead>(mut r: Reader<R>) -> (Vec<(usize, String)>, String, usize) {
+        let mut v = Vec::new();
+        let end = loop {
+            match r.next_record() {
+                Ok(Some(rec)) => {
+                    assert_eq!(rec.line_no, r.line_no());
+                    v.push((rec.line_no, rec.to_json_line()));
+                }
+                Ok(None) => break "end".to_owned(),
+                Err(e) => break e.to_string(),
+            }
+        };
+        (v, end, r.line_no())
+    }
+
+    #[test]
+    fn prefetching_reader_gives_the_same_records_lines_and_errors() {
+        for (n, bad) in
+            [(0, None), (1, None), (127, None), (128, None), (129, None), (2000, None), (1000, Some(700))]
+        {
+            let text = long_stream(n, bad);
+            let plain = drain(Reader::new(std::io::Cursor::new(text.clone().into_bytes()), "in"));
+            let pre = drain(Reader::new(std::io::Cursor::new(text.into_bytes()), "in").prefetch().unwrap());
+            assert_eq!(plain, pre, "{n} records, bad line at {bad:?}");
+            assert_eq!(plain.0.len(), bad.unwrap_or(n), "{n}");
+        }
+        // Time going back, through the thread.
+        let text = "{\"t\":1}\n{\"t\":2}\n{\"t\":2}\n".to_owned();
+        let pre = drain(Reader::new(std::io::Cursor::new(text.into_bytes()), "in").prefetch().unwrap());
+        assert_eq!(pre.0.len(), 2);
+        assert_eq!(pre.1, "in:3: time t = 2 s repeats the previous sample's 2 s");
+        assert_eq!(pre.2, 3);
+    }
+
+    #[test]
+    fn a_dropped_prefetching_reader_does_not_hang() {
+        let text = long_stream(50_000, None);
+        let mut r = Reader::new(std::io::Cursor::new(text.into_bytes()), "in").prefetch().unwrap();
+        assert!(r.next_record().unwrap().is_some());
+        drop(r);
     }
 }
 

@@ -241,13 +241,13 @@ pub fn apply(a: &ApplyArgs) -> Result<()> {
             rec.set(SAT, &(sat || before));
         }
         let (ca, cg) = ap.apply_si(acc, gyr);
-        rec.set(ACC, &ca);
-        rec.set(GYR, &cg);
+        rec.set_f64s(ACC, &ca);
+        rec.set_f64s(GYR, &cg);
         if ap.mag_hard_iron.is_some()
             && let Some(m) = rec.vec3_opt(MAG).map_err(at)?
             && let Some(cm) = ap.apply_mag(m)
         {
-            rec.set(MAG, &cm);
+            rec.set_f64s(MAG, &cm);
         }
         w.write(&rec)?;
         n += 1;

@@ -326,7 +326,7 @@ pub(crate) fn set_array(rec: &mut Record, key: &'static str, v: &[f64], _buf: &m
     for (d, x) in a.iter_mut().zip(v) {
         *d = x + 0.0;
     }
-    rec.set(key, &a[..n]);
+    rec.set_f64s(key, &a[..n]);
 }
 
 fn null_fields(rec: &mut Record) {

@@ -450,8 +450,8 @@ pub fn run(input: Option<&Path>, subject_path: &Path, cfg: &Config, report: Opti
                     rep.lbfgs_iters = sol.iters;
                     let (r, opt) = (&sol.reference, &sol.opt);
                     for (i, rec) in recs.iter_mut().enumerate() {
-                        rec.set(schema::POS_MJ, &[r[0][i], r[1][i], r[2][i]]);
-                        rec.set(schema::POS_OPT, &[opt[0][i], opt[1][i], opt[2][i]]);
+                        rec.set_f64s(schema::POS_MJ, &[r[0][i], r[1][i], r[2][i]]);
+                        rec.set_f64s(schema::POS_OPT, &[opt[0][i], opt[1][i], opt[2][i]]);
                     }
                 }
             }
