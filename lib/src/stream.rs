@@ -85,6 +85,11 @@ pub struct Record {
     key_bits: u64,
 }
 
+thread_local! {
+    /// Where the last key of each [`key_bit`] slot was found ([`Record::find`]).
+    static FIELD_HINTS: [std::cell::Cell<u8>; 64] = const { [const { std::cell::Cell::new(0) }; 64] };
+}
+
 /// A key's bit in [`Record::key_bits`]: a 6-bit hash of its length and last byte.
 fn key_bit(key: &[u8]) -> u64 {
     1u64 << ((key.len() * 7 + usize::from(key.last().copied().unwrap_or(0))) & 63)
@@ -508,21 +513,37 @@ impl Record {
         }
     }
 
+    #[inline(always)]
+    fn key_matches(&self, f: &Field, key: &str, tag: u32) -> bool {
+        (f.tag == tag || f.tag == 0)
+            && match &f.key {
+                Text::Line(r) => self.line.as_bytes().get(r.clone()) == Some(key.as_bytes()),
+                Text::Static(s) => *s == key,
+                Text::Own(_) => self.key_eq(f, key),
+            }
+    }
+
     fn find(&self, key: &str) -> Option<usize> {
         let kb = key.as_bytes();
-        if self.key_bits & key_bit(kb) == 0 {
+        let bit = key_bit(kb);
+        if self.key_bits & bit == 0 {
             return None;
         }
         let tag = key_tag(kb);
-        let line = self.line.as_bytes();
-        self.fields.iter().position(|f| {
-            (f.tag == tag || f.tag == 0)
-                && match &f.key {
-                    Text::Line(r) => line.get(r.clone()) == Some(kb),
-                    Text::Static(s) => s.as_bytes() == kb,
-                    Text::Own(_) => self.key_eq(f, key),
-                }
-        })
+        // The records of a stream share their layout, so a key is most often where it was
+        // in the last record looked at.
+        let slot = bit.trailing_zeros() as usize;
+        let hint = FIELD_HINTS.with(|h| h[slot].get()) as usize;
+        if let Some(f) = self.fields.get(hint)
+            && self.key_matches(f, key, tag)
+        {
+            return Some(hint);
+        }
+        let i = self.fields.iter().position(|f| self.key_matches(f, key, tag))?;
+        if let Ok(h) = u8::try_from(i) {
+            FIELD_HINTS.with(|hints| hints[slot].set(h));
+        }
+        Some(i)
     }
 
     /// Field names in order.
@@ -821,10 +842,10 @@ pub struct Reader<R> {
 }
 
 /// Records a prefetching reader takes from its thread in one message.
-const PREFETCH_BATCH: usize = 128;
+const PREFETCH_BATCH: usize = 1024;
 /// Messages in flight between the thread and the tool: with [`PREFETCH_BATCH`], at most
 /// about 1 000 records (≈ 1.5 MB) are held ahead of the tool.
-const PREFETCH_QUEUE: usize = 8;
+const PREFETCH_QUEUE: usize = 2;
 
 /// One message of the reading thread: the next records in order, and after the last of
 /// them, when the input ended, the end: its line count, or the error that stopped it.

@@ -165,8 +165,10 @@ struct Task {
 }
 
 impl Task {
-    fn new(label: Option<i64>) -> Task {
-        Task { label, items: Vec::new(), refuse: None, null_acc: None, saturated: 0 }
+    /// `capacity`: the length of the last task (tasks of a recording are alike), so the
+    /// samples are not moved as the buffer grows.
+    fn new(label: Option<i64>, capacity: usize) -> Task {
+        Task { label, items: Vec::with_capacity(capacity), refuse: None, null_acc: None, saturated: 0 }
     }
 
     /// Whether the sample at `line` stops the integration of the task (docs/zupt.md,
@@ -330,6 +332,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
     let mut tasks_mode: Option<bool> = None;
     let mut cur: Option<Task> = None;
     let mut t_prev: Option<f64> = None;
+    let mut last_len = 0;
     while let Some(mut rec) = reader.next_record()? {
         run.report.records += 1;
         let line = rec.line_no;
@@ -358,6 +361,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         let same = matches!((&cur, label), (Some(c), Some(l)) if c.label == l);
         if !same {
             if let Some(c) = cur.take() {
+                last_len = c.items.len();
                 run.flush_task(c)?;
             }
             if let Some(l) = label {
@@ -369,7 +373,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
                     }
                     run.seen.push(k);
                 }
-                cur = Some(Task::new(l));
+                cur = Some(Task::new(l, last_len));
             }
         }
         // Checked on every record, inside tasks or not: a stream that never went through
