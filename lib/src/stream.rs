@@ -186,6 +186,7 @@ mod scan {
     /// the top bit of `y + 0x76` or of `y`. A carry out of a byte only happens when its own
     /// top bit is already set, and it goes to later bytes, so the first flagged byte is
     /// exact.
+    #[inline]
     pub(super) fn digits(b: &[u8], mut j: usize) -> usize {
         const ONES: u64 = 0x0101_0101_0101_0101;
         while let Some(chunk) = b.get(j..j + 8) {
@@ -225,6 +226,7 @@ mod scan {
             self.eat(b'"')?;
             Some((s, s + n))
         }
+        #[inline(always)]
         fn number(&mut self) -> Option<()> {
             let b = self.b;
             let start = self.i;
@@ -843,8 +845,9 @@ pub struct Reader<R> {
 
 /// Records a prefetching reader takes from its thread in one message.
 const PREFETCH_BATCH: usize = 1024;
-/// Messages in flight between the thread and the tool: with [`PREFETCH_BATCH`], at most
-/// about 1 000 records (≈ 1.5 MB) are held ahead of the tool.
+/// Messages queued between the thread and the tool: with the batch being filled and the one
+/// being used, at most 4 096 records (≈ 8 MB) are held ahead of the tool. Large batches
+/// keep the two threads from waking each other for every few records.
 const PREFETCH_QUEUE: usize = 2;
 
 /// One message of the reading thread: the next records in order, and after the last of
@@ -959,15 +962,15 @@ impl<R: BufRead> Reader<R> {
 }
 
 /// Parsing ahead on a second core. A filter spends about half its time splitting and
-/// parsing lines; with the machine's other core doing it, the tool's own work overlaps the
-/// parsing of the next records. Order, line numbers and errors are those of the plain
+/// parsing lines; with a free core doing it, the tool's own work overlaps the parsing of
+/// the next records (`cli::reader` turns it on with `IMUTRAJ_PREFETCH=1`). Order, line numbers and errors are those of the plain
 /// reader: the thread runs the same [`Reader::next_record`] and hands over its records in
 /// order, then the end of the input or the error that stopped it.
 impl<R: BufRead + Send + 'static> Reader<R> {
     /// Move the reading and parsing to a background thread (call it after the other
-    /// settings). At most about 1 000 records are parsed ahead, so memory stays bounded; on
-    /// a live stream, records reach the tool in batches of up to 128. The thread ends at
-    /// the end of the input, at an error, or when the reader is dropped.
+    /// settings). At most 4 096 records are parsed ahead, so memory stays bounded; on a live
+    /// stream, records reach the tool in batches of up to 1 024. The thread ends at the end
+    /// of the input, at an error, or when the reader is dropped.
     pub fn prefetch(mut self) -> Result<Self> {
         let Some(src) = self.src.take() else { return Ok(self) };
         let mut inner = Reader {
@@ -1395,7 +1398,7 @@ mod tests {
     #[test]
     fn prefetching_reader_gives_the_same_records_lines_and_errors() {
         for (n, bad) in
-            [(0, None), (1, None), (127, None), (128, None), (129, None), (2000, None), (1000, Some(700))]
+            [(0, None), (1, None), (1023, None), (1024, None), (1025, None), (5000, None), (3000, Some(2100))]
         {
             let text = long_stream(n, bad);
             let plain = drain(Reader::new(std::io::Cursor::new(text.clone().into_bytes()), "in"));
