@@ -63,6 +63,11 @@ impl Lowpass {
         self.cutoff_hz
     }
 
+    /// The designed second-order sections (for the streaming `segment::zerophase`).
+    pub fn sections(&self) -> &[Sos<f64>] {
+        &self.sos
+    }
+
     /// Zero-phase filtering of one finite signal. Too short a signal is an error (SciPy
     /// raises too); NaN must be filled by the caller first.
     pub fn filtfilt(&self, x: &[f64]) -> Result<Vec<f64>> {

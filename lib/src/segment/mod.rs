@@ -14,9 +14,11 @@ pub mod otsu;
 pub mod postprocess;
 pub mod slides;
 pub mod slides_tool;
+pub mod spill;
 pub mod tasks;
 pub mod tool;
 pub mod validate;
+pub mod zerophase;
 
 use serde::Serialize;
 
