@@ -16,6 +16,7 @@ use serde::Serialize;
 
 use super::otsu::otsu;
 use super::postprocess::Interval;
+use super::spill::Series;
 use crate::error::{Error, Result};
 use crate::filter::Lowpass;
 
@@ -54,13 +55,20 @@ impl std::str::FromStr for Threshold {
 
 impl Threshold {
     /// The threshold value on `omega` (0 when Ω is identically zero or has one value).
-    pub fn value(&self, omega: &[f64]) -> f64 {
-        let max = omega.iter().copied().fold(0.0_f64, f64::max);
-        match *self {
+    pub fn value<S: Series + ?Sized>(&self, omega: &S) -> Result<f64> {
+        let max = max_of(omega, 0, omega.len())?;
+        Ok(match *self {
             Threshold::Fixed { factor } => factor * max,
-            Threshold::Otsu => otsu(omega, 256).unwrap_or(max),
-        }
+            Threshold::Otsu => otsu(omega, 256)?.unwrap_or(max),
+        })
     }
+}
+
+/// `x[lo..hi].fold(0.0, f64::max)`: the largest sample, at least 0 (NaN ignored).
+pub fn max_of<S: Series + ?Sized>(x: &S, lo: usize, hi: usize) -> Result<f64> {
+    let mut m = 0.0_f64;
+    x.scan(lo, hi, &mut |_, v| m = m.max(v))?;
+    Ok(m)
 }
 
 /// Ω: norm of the zero-phase low-pass filtered angular velocity (rad/s).
@@ -83,24 +91,22 @@ pub fn omega(gyr: &[[f64; 3]], lp: &Lowpass) -> Result<Vec<f64>> {
 }
 
 /// Runs of samples with `x > th` (strictly above), as inclusive index intervals
-/// (`intervals` of the reference code).
-pub fn runs_above(x: &[f64], th: f64) -> Vec<Interval> {
+/// (`intervals` of the reference code). One pass over `x`.
+pub fn runs_above<S: Series + ?Sized>(x: &S, th: f64) -> Result<Vec<Interval>> {
     let mut out = Vec::new();
     let mut start = None;
-    for (i, &v) in x.iter().enumerate() {
-        match (v > th, start) {
-            (true, None) => start = Some(i),
-            (false, Some(s)) => {
-                out.push(Interval::new(s, i - 1));
-                start = None;
-            }
-            _ => {}
+    x.scan(0, x.len(), &mut |i, v| match (v > th, start) {
+        (true, None) => start = Some(i),
+        (false, Some(s)) => {
+            out.push(Interval::new(s, i - 1));
+            start = None;
         }
-    }
+        _ => {}
+    })?;
     if let Some(s) = start {
         out.push(Interval::new(s, x.len() - 1));
     }
-    out
+    Ok(out)
 }
 
 /// Boundary refinement (an addition to DynAMoS, off unless `--refine F`): each movement's
@@ -109,15 +115,20 @@ pub fn runs_above(x: &[f64], th: f64) -> Vec<Interval> {
 /// A fixed fraction of the global max crosses late on a low movement and early on a high
 /// one; a fraction of the movement's own peak crosses at the same relative time for every
 /// movement of the same shape. Boundaries shared by a split are kept.
-pub fn refine(ints: &[Interval], omega: &[f64], frac: f64) -> Vec<Interval> {
+///
+/// Reads Ω of one movement and its surroundings at a time (`omega` may be on disk).
+pub fn refine<S: Series + ?Sized>(ints: &[Interval], omega: &S, frac: f64) -> Result<Vec<Interval>> {
     let mut out = ints.to_vec();
     for k in 0..ints.len() {
         let m = ints[k];
-        let Some((ipk, &peak)) = omega[m.on..=m.off].iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))
-        else {
-            continue;
-        };
-        let ipk = m.on + ipk;
+        // The peak: the last of equal maxima (as `Iterator::max_by`).
+        let mut pk: Option<(usize, f64)> = None;
+        omega.scan(m.on, m.off + 1, &mut |i, v| {
+            if pk.is_none_or(|(_, b)| v.total_cmp(&b) != std::cmp::Ordering::Less) {
+                pk = Some((i, v));
+            }
+        })?;
+        let Some((ipk, peak)) = pk else { continue };
         let level = frac * peak;
         let shared_before = k > 0 && ints[k - 1].off == m.on;
         let shared_after = k + 1 < ints.len() && ints[k + 1].on == m.off;
@@ -125,7 +136,7 @@ pub fn refine(ints: &[Interval], omega: &[f64], frac: f64) -> Vec<Interval> {
             // Never before the (already refined) previous movement's offset.
             let lo = if k > 0 { out[k - 1].off + 1 } else { 0 };
             let mut i = ipk;
-            while i > lo && omega[i - 1] > level {
+            while i > lo && omega.get(i - 1)? > level {
                 i -= 1;
             }
             // i is the first sample above the level (walking back from the peak).
@@ -134,24 +145,64 @@ pub fn refine(ints: &[Interval], omega: &[f64], frac: f64) -> Vec<Interval> {
         if !shared_after {
             let hi = if k + 1 < ints.len() { ints[k + 1].on - 1 } else { omega.len() - 1 };
             let mut i = ipk;
-            while i < hi && omega[i + 1] > level {
+            while i < hi && omega.get(i + 1)? > level {
                 i += 1;
             }
             out[k].off = i;
         }
     }
-    out
+    Ok(out)
 }
 
 /// Sampling rate from the timestamps: 1 / median interval.
-pub fn sampling_rate(t: &[f64]) -> Result<f64> {
+pub fn sampling_rate<S: Series + ?Sized>(t: &S) -> Result<f64> {
     if t.len() < 2 {
         return Err(Error::data("fewer than two samples: no sampling rate"));
     }
-    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let mid = dt.len() / 2;
-    let (_, m, _) = dt.select_nth_unstable_by(mid, f64::total_cmp);
-    Ok(1.0 / *m)
+    Ok(1.0 / median_step(t)?)
+}
+
+/// The median step of `t`: element ⌊m / 2⌋ (0-based) of the m = n − 1 steps
+/// `t[i + 1] − t[i]` sorted by `f64::total_cmp` (the upper median for an even m), exact,
+/// in bounded memory: a radix selection on the 64-bit total-order key of each step, 16 bits
+/// a pass (four passes over `t`, 65 536 counters). Fewer than two samples: an error.
+pub fn median_step<S: Series + ?Sized>(t: &S) -> Result<f64> {
+    let n = t.len().saturating_sub(1);
+    if n == 0 {
+        return Err(Error::data("fewer than two samples: no sampling rate"));
+    }
+    // Monotone in `total_cmp`: flip every bit of a negative value, the sign bit of the others.
+    let key = |x: f64| {
+        let b = x.to_bits();
+        if b >> 63 == 1 { !b } else { b | 1 << 63 }
+    };
+    let unkey = |k: u64| f64::from_bits(if k >> 63 == 1 { k & !(1 << 63) } else { !k });
+    let mut rank = n / 2;
+    let mut prefix = 0u64;
+    let mut counts = vec![0usize; 1 << 16];
+    for pass in 0..4u32 {
+        let shift = 48 - 16 * pass;
+        counts.iter_mut().for_each(|c| *c = 0);
+        let mut prev = None;
+        t.scan(0, t.len(), &mut |_, v| {
+            if let Some(p) = prev.replace(v) {
+                let k = key(v - p);
+                if pass == 0 || k >> (shift + 16) == prefix {
+                    counts[((k >> shift) & 0xffff) as usize] += 1;
+                }
+            }
+        })?;
+        let mut digit = 0;
+        for (d, &c) in counts.iter().enumerate() {
+            if rank < c {
+                digit = d as u64;
+                break;
+            }
+            rank -= c;
+        }
+        prefix = (prefix << 16) | digit;
+    }
+    Ok(unkey(prefix))
 }
 
 #[cfg(test)]
@@ -161,10 +212,11 @@ mod tests {
     #[test]
     fn runs_are_strictly_above() {
         let x = [0.0, 0.5, 0.6, 0.5, 0.0, 1.0, 1.0];
-        assert_eq!(runs_above(&x, 0.5), vec![Interval::new(2, 2), Interval::new(5, 6)]);
-        assert_eq!(runs_above(&x, 0.4), vec![Interval::new(1, 3), Interval::new(5, 6)]);
-        assert!(runs_above(&x, 1.0).is_empty());
-        assert_eq!(runs_above(&[2.0, 2.0], 1.0), vec![Interval::new(0, 1)]);
+        let runs = |x: &[f64], th| runs_above(x, th).unwrap();
+        assert_eq!(runs(&x, 0.5), vec![Interval::new(2, 2), Interval::new(5, 6)]);
+        assert_eq!(runs(&x, 0.4), vec![Interval::new(1, 3), Interval::new(5, 6)]);
+        assert!(runs(&x, 1.0).is_empty());
+        assert_eq!(runs(&[2.0, 2.0], 1.0), vec![Interval::new(0, 1)]);
     }
 
     #[test]
@@ -175,7 +227,7 @@ mod tests {
         assert!("fixed:x".parse::<Threshold>().is_err());
         assert!("mean".parse::<Threshold>().is_err());
         let w = [0.0, 1.0, 3.0, 2.0];
-        assert!((Threshold::default().value(&w) - 0.33).abs() < 1e-15);
+        assert!((Threshold::default().value(&w[..]).unwrap() - 0.33).abs() < 1e-15);
     }
 
     #[test]
@@ -195,18 +247,44 @@ mod tests {
         let ints = [Interval::new(2, 4), Interval::new(9, 9)];
         // 0.2 of each peak: 0.2 for the first → samples above 0.2 around 3: 2..4 (0.3 > 0.2;
         // 0.1 not); 0.1 for the second → above 0.1 around 9: 8..10 (0.2 > 0.1; 0.05 and 0.0 not).
-        assert_eq!(refine(&ints, &x, 0.2), vec![Interval::new(2, 4), Interval::new(8, 10)]);
+        assert_eq!(refine(&ints, &x[..], 0.2).unwrap(), vec![Interval::new(2, 4), Interval::new(8, 10)]);
         // 0.05: the first grows to 1..5 (0.1 > 0.05; 0.0 is not), the second (level 0.025)
         // to 7..10 (0.05 > 0.025; sample 6 is 0.0, and also the first's new offset is 5).
-        assert_eq!(refine(&ints, &x, 0.05), vec![Interval::new(1, 5), Interval::new(7, 10)]);
+        assert_eq!(refine(&ints, &x[..], 0.05).unwrap(), vec![Interval::new(1, 5), Interval::new(7, 10)]);
         // A boundary shared by a split stays.
         let split = [Interval::new(2, 3), Interval::new(3, 4)];
-        assert_eq!(refine(&split, &x, 0.05), vec![Interval::new(1, 3), Interval::new(3, 5)]);
+        assert_eq!(refine(&split, &x[..], 0.05).unwrap(), vec![Interval::new(1, 3), Interval::new(3, 5)]);
     }
 
     #[test]
     fn rate_from_median_interval() {
         let t = [0.0, 0.01, 0.02, 0.05, 0.06];
-        assert!((sampling_rate(&t).unwrap() - 100.0).abs() < 1e-9);
+        assert!((sampling_rate(&t[..]).unwrap() - 100.0).abs() < 1e-9);
+        assert!(sampling_rate(&[1.0][..]).is_err());
+    }
+
+    #[test]
+    fn median_step_is_the_sorted_element_of_total_cmp() {
+        // Against a sort, on steps of every sign and size (negative, zero, -0.0, tiny, huge,
+        // repeated), odd and even counts.
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for n in [2, 3, 4, 5, 10, 11, 1000, 1001] {
+            for kind in 0..4 {
+                let t: Vec<f64> = (0..n)
+                    .map(|i| match kind {
+                        0 => i as f64 / 115.0 + rng.random_range(-1e-4..1e-4),
+                        1 => rng.random_range(-1e3..1e3),
+                        2 => [0.0, -0.0, 1e-300, -1e300, 5.0][i % 5] * (i as f64),
+                        _ => (i / 3) as f64,
+                    })
+                    .collect();
+                let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+                dt.sort_by(f64::total_cmp);
+                let want = dt[dt.len() / 2];
+                let got = median_step(&t[..]).unwrap();
+                assert_eq!(got.to_bits(), want.to_bits(), "n {n} kind {kind}: {got} vs {want}");
+            }
+        }
     }
 }

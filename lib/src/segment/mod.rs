@@ -27,6 +27,7 @@ use crate::filter::Lowpass;
 use dynamos::Threshold;
 use events::{PhaseFeat, Reference};
 use postprocess::{Interval, Post, PostParams};
+use spill::{Series, Window};
 
 /// Every parameter of the segmentation.
 #[derive(Debug, Clone, Serialize)]
@@ -110,7 +111,10 @@ pub struct TaskSeg {
 #[derive(Debug, Clone)]
 pub struct Segmentation {
     pub fs_hz: f64,
-    pub omega: Vec<f64>,
+    /// Samples in the recording.
+    pub n: usize,
+    /// Peak Ω of each post-processed movement (`post.intervals`), rad/s.
+    pub heights: Vec<f64>,
     /// max Ω over `region`.
     pub omega_max: f64,
     pub threshold: f64,
@@ -135,21 +139,21 @@ pub struct Label {
 
 impl Segmentation {
     /// Features of movement `i` (0-based) for the event correction.
-    pub fn feat(&self, t: &[f64], i: usize) -> PhaseFeat {
+    pub fn feat<T: Series + ?Sized>(&self, t: &T, i: usize) -> Result<PhaseFeat> {
         let m = self.post.intervals[i];
-        let height = self.omega[m.on..=m.off].iter().copied().fold(0.0, f64::max);
-        PhaseFeat { on_s: t[m.on], off_s: t[m.off], height }
+        let height = self.heights.get(i).copied().unwrap_or(0.0);
+        Ok(PhaseFeat { on_s: t.get(m.on)?, off_s: t.get(m.off)?, height })
     }
 
     /// Label every sample. A sample shared by two movements after a split is static.
     pub fn labels(&self) -> Vec<Label> {
-        self.labels_in(0, self.omega.len())
+        self.labels_in(0, self.n)
     }
 
     /// Labels of samples `lo..hi` (the same as `labels()[lo..hi]`, without the labels of
     /// the whole recording in memory): the same assignments in the same order, clipped.
     pub fn labels_in(&self, lo: usize, hi: usize) -> Vec<Label> {
-        let hi = hi.min(self.omega.len()).max(lo);
+        let hi = hi.min(self.n).max(lo);
         let mut out = vec![Label::default(); hi - lo];
         // Samples a..=b of the recording that fall in lo..hi, as indices into `out`.
         let clip = |a: usize, b: usize| (a.max(lo), (b + 1).min(hi));
@@ -194,13 +198,30 @@ impl Segmentation {
     }
 }
 
-/// Segment one recording: timestamps `t` (s) and angular velocity `gyr` (rad/s).
+/// Segment one recording held in memory: timestamps `t` (s) and angular velocity `gyr`
+/// (rad/s). The same result as the tool's bounded-memory path ([`tool`]): both run
+/// [`segment_series`] on Ω computed with the same operations.
 pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> {
     p.validate()?;
     let fs_hz = dynamos::sampling_rate(t)?;
     let lp = Lowpass::butter(p.order, p.cutoff_hz, fs_hz)?;
     let omega = dynamos::omega(gyr, &lp)?;
+    segment_series(&omega[..], t, fs_hz, p)
+}
+
+/// The segmentation from Ω and `t` (any [`Series`]: in memory or spilled to disk). Ω is
+/// read in whole passes (its max, the task split, the threshold, the movements) and inside
+/// single movements (post-processing, refinement, peaks); `t` only at movement boundaries.
+pub fn segment_series<O: Series + ?Sized, T: Series + ?Sized>(
+    omega: &O,
+    t: &T,
+    fs_hz: f64,
+    p: &Params,
+) -> Result<Segmentation> {
     let n = omega.len();
+    if n == 0 {
+        return Err(Error::data("no samples to segment"));
+    }
     // With --tasks, the task split first; a burst at either end that is not a task (the
     // r2g alignment wave) is left out of the region the threshold and the post-processing
     // look at: the README's Ω_max is "the maximum ... recorded during the task".
@@ -208,7 +229,7 @@ pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> 
     let mut excluded = None;
     let mut spans = Vec::new();
     if let Some(k) = p.tasks {
-        let first = tasks::split_tasks(&omega, k, p.task_frac).map_err(Error::data)?;
+        let first = tasks::split_tasks(omega, k, p.task_frac)?;
         spans = first.tasks;
         if let (Some(ex), Some(a), Some(b)) = (first.excluded, spans.first(), spans.last()) {
             region = if ex.off < a.on {
@@ -218,8 +239,7 @@ pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> 
             };
             excluded = Some(ex);
             // The split again, normalised by the maximum inside the region.
-            let inner =
-                tasks::split_tasks(&omega[region.on..=region.off], k, p.task_frac).map_err(Error::data)?;
+            let inner = tasks::split_tasks(&window(omega, region), k, p.task_frac)?;
             spans = inner.tasks.iter().map(|s| Interval::new(s.on + region.on, s.off + region.on)).collect();
         }
     }
@@ -227,20 +247,26 @@ pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> 
         let mid = (m.on + m.off) / 2;
         mid >= region.on && mid <= region.off
     };
-    let omega_max = omega[region.on..=region.off].iter().copied().fold(0.0, f64::max);
-    let threshold = p.threshold.value(&omega[region.on..=region.off]);
-    let raw = dynamos::runs_above(&omega, threshold);
+    let omega_max = dynamos::max_of(omega, region.on, region.off + 1)?;
+    let threshold = p.threshold.value(&window(omega, region))?;
+    let raw = dynamos::runs_above(omega, threshold)?;
     let (ins, outs): (Vec<Interval>, Vec<Interval>) = raw.iter().partition(|m| inside(m));
-    let mut post = postprocess::postprocess(ins, &omega, &p.post);
+    let mut post = postprocess::postprocess(ins, omega, &p.post)?;
     if let Some(f) = p.refine {
-        post.intervals = dynamos::refine(&post.intervals, &omega, f);
+        post.intervals = dynamos::refine(&post.intervals, omega, f)?;
     }
     // Movements outside the region stay as the threshold found them.
     post.intervals.extend(outs);
     post.intervals.sort_by_key(|m| (m.on, m.off));
+    let heights = post
+        .intervals
+        .iter()
+        .map(|m| dynamos::max_of(omega, m.on, m.off + 1))
+        .collect::<Result<Vec<f64>>>()?;
     let mut seg = Segmentation {
         fs_hz,
-        omega,
+        n,
+        heights,
         omega_max,
         threshold,
         raw,
@@ -264,8 +290,10 @@ pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> 
                 ts[j].movements.push(i);
             }
         }
-        let feats: Vec<Vec<PhaseFeat>> =
-            ts.iter().map(|task| task.movements.iter().map(|&i| seg.feat(t, i)).collect()).collect();
+        let feats = ts
+            .iter()
+            .map(|task| task.movements.iter().map(|&i| seg.feat(t, i)).collect::<Result<Vec<PhaseFeat>>>())
+            .collect::<Result<Vec<Vec<PhaseFeat>>>>()?;
         let reference = events::reference(feats.iter().map(|v| v.as_slice()));
         for (task, f) in ts.iter_mut().zip(&feats) {
             if task.movements.len() > 4 {
@@ -280,6 +308,11 @@ pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> 
         seg.reference = reference;
     }
     Ok(seg)
+}
+
+/// Samples `r.on..=r.off` of `x`.
+fn window<S: Series + ?Sized>(x: &S, r: Interval) -> Window<'_, S> {
+    Window { inner: x, lo: r.on, len: r.off + 1 - r.on }
 }
 
 #[cfg(test)]

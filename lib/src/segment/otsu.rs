@@ -9,26 +9,40 @@
 //! maximum their mean is taken (as MATLAB's `graythresh` does), so a run of empty bins
 //! between two classes puts the threshold in its middle.
 
+use super::spill::Series;
+use crate::error::Result;
+
 /// Otsu threshold of `x` with `bins` histogram bins (MATLAB `graythresh` uses 256).
 /// Returns `None` when fewer than two distinct finite values exist (no two classes).
-pub fn otsu(x: &[f64], bins: usize) -> Option<f64> {
+/// Two passes over `x` (range, then histogram): `x` may be a series on disk.
+pub fn otsu<S: Series + ?Sized>(x: &S, bins: usize) -> Result<Option<f64>> {
     let bins = bins.max(2);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in x.iter().filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
+    x.scan(0, x.len(), &mut |_, v| {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    })?;
     if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        return None;
+        return Ok(None);
     }
     let w = (hi - lo) / bins as f64;
     let mut counts = vec![0usize; bins];
     let mut n = 0usize;
-    for &v in x.iter().filter(|v| v.is_finite()) {
-        let b = (((v - lo) / w) as usize).min(bins - 1);
-        counts[b] += 1;
-        n += 1;
-    }
+    x.scan(0, x.len(), &mut |_, v| {
+        if v.is_finite() {
+            let b = (((v - lo) / w) as usize).min(bins - 1);
+            counts[b] += 1;
+            n += 1;
+        }
+    })?;
+    Ok(from_counts(&counts, n, lo, w))
+}
+
+/// The threshold from the histogram: `counts` of `n` values in bins of width `w` from `lo`.
+fn from_counts(counts: &[usize], n: usize, lo: f64, w: f64) -> Option<f64> {
+    let bins = counts.len();
     let n = n as f64;
     let centre = |i: usize| lo + (i as f64 + 0.5) * w;
     let mu_t: f64 = counts.iter().enumerate().map(|(i, &c)| c as f64 / n * centre(i)).sum();
@@ -73,26 +87,26 @@ mod tests {
         // k=2: the empty bin changes nothing: 1.6806 (tie with k=1)
         // mean of the tied k = 1.5 → threshold = 0 + (1.5 + 1)·1 = 2.5.
         let x = [0.0, 0.0, 0.0, 1.0, 3.5, 4.0];
-        let th = otsu(&x, 4).unwrap();
+        let th = otsu(&x[..], 4).unwrap().unwrap();
         assert!((th - 2.5).abs() < 1e-12, "{th}");
     }
 
     #[test]
     fn single_maximum() {
         // 2 bins over [0, 1]: only k = 0 is a candidate → threshold at the bin edge 0.5.
-        let th = otsu(&[0.0, 0.1, 0.9, 1.0], 2).unwrap();
+        let th = otsu(&[0.0, 0.1, 0.9, 1.0][..], 2).unwrap().unwrap();
         assert!((th - 0.5).abs() < 1e-12);
         // Bimodal signal with 256 bins: the threshold separates the two clusters.
         let mut x: Vec<f64> = (0..500).map(|i| 0.02 + 0.01 * ((i % 7) as f64)).collect();
         x.extend((0..200).map(|i| 2.0 + 0.05 * ((i % 11) as f64)));
-        let th = otsu(&x, 256).unwrap();
+        let th = otsu(&x[..], 256).unwrap().unwrap();
         assert!(th > 0.08 && th < 2.0, "{th}");
     }
 
     #[test]
     fn degenerate_inputs() {
-        assert_eq!(otsu(&[], 256), None);
-        assert_eq!(otsu(&[1.0, 1.0], 256), None);
-        assert_eq!(otsu(&[f64::NAN, 2.0], 256), None);
+        assert_eq!(otsu(&[][..], 256).unwrap(), None);
+        assert_eq!(otsu(&[1.0, 1.0][..], 256).unwrap(), None);
+        assert_eq!(otsu(&[f64::NAN, 2.0][..], 256).unwrap(), None);
     }
 }

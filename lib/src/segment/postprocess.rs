@@ -25,6 +25,9 @@
 
 use serde::Serialize;
 
+use super::spill::Series;
+use crate::error::Result;
+
 /// A movement: inclusive sample indices. A split leaves two movements sharing one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Interval {
@@ -99,28 +102,47 @@ pub fn median_duration(ints: &[Interval]) -> f64 {
 }
 
 /// Interior local minima of `x` in `on..=off` (a plateau counts once, at its centre).
-pub fn local_minima(x: &[f64], on: usize, off: usize) -> Vec<usize> {
+pub fn local_minima<S: Series + ?Sized>(x: &S, on: usize, off: usize) -> Result<Vec<usize>> {
     let mut out = Vec::new();
+    for_each_local_minimum(x, on, off, &mut |i| out.push(i))?;
+    Ok(out)
+}
+
+/// Call `f` on each interior local minimum of `x` in `on..=off`, in time order, reading `x`
+/// one sample at a time (`x` may be on disk; nothing is kept).
+fn for_each_local_minimum<S: Series + ?Sized>(
+    x: &S,
+    on: usize,
+    off: usize,
+    f: &mut dyn FnMut(usize),
+) -> Result<()> {
     if off >= x.len() || off < on + 2 {
-        return out;
+        return Ok(());
     }
     let mut i = on + 1;
+    let mut before = x.get(on)?;
     while i < off {
-        if x[i] < x[i - 1] {
+        let xi = x.get(i)?;
+        if xi < before {
             // Walk over a plateau.
             let mut j = i;
-            while j + 1 < off && x[j + 1] == x[i] {
+            let mut next = x.get(j + 1)?;
+            while j + 1 < off && next == xi {
                 j += 1;
+                next = x.get(j + 1)?;
             }
-            if j < off && x[j + 1] > x[i] {
-                out.push((i + j) / 2);
+            if j < off && next > xi {
+                f((i + j) / 2);
             }
+            // x[j] == x[i] (the plateau) is the sample before j + 1.
+            before = xi;
             i = j + 1;
         } else {
+            before = xi;
             i += 1;
         }
     }
-    out
+    Ok(())
 }
 
 /// Result of the post-processing.
@@ -174,8 +196,9 @@ impl Sorted {
     }
 }
 
-/// Run the iterative post-processing on movements sorted in time.
-pub fn postprocess(mut ints: Vec<Interval>, omega: &[f64], p: &PostParams) -> Post {
+/// Run the iterative post-processing on movements sorted in time. Ω is read only inside the
+/// movements a split is tried on (`omega` may be on disk).
+pub fn postprocess<S: Series + ?Sized>(mut ints: Vec<Interval>, omega: &S, p: &PostParams) -> Result<Post> {
     let mut changes = Vec::new();
     let mut passes_run = 0;
     let mut sorted = Sorted::new(&ints);
@@ -200,7 +223,7 @@ pub fn postprocess(mut ints: Vec<Interval>, omega: &[f64], p: &PostParams) -> Po
             let change = if (ints[i].dur() as f64) < lo {
                 try_merge(&mut ints, i, lo, hi, p.rule, m)
             } else {
-                try_split(&mut ints, i, omega, lo, hi, m)
+                try_split(&mut ints, i, omega, lo, hi, m)?
             };
             match change {
                 Some(c) => {
@@ -216,7 +239,7 @@ pub fn postprocess(mut ints: Vec<Interval>, omega: &[f64], p: &PostParams) -> Po
             break;
         }
     }
-    Post { intervals: ints, changes, passes_run }
+    Ok(Post { intervals: ints, changes, passes_run })
 }
 
 fn try_merge(
@@ -262,21 +285,46 @@ fn try_merge(
     None
 }
 
-fn try_split(ints: &mut Vec<Interval>, i: usize, omega: &[f64], lo: f64, hi: f64, m: f64) -> Option<Change> {
+fn try_split<S: Series + ?Sized>(
+    ints: &mut Vec<Interval>,
+    i: usize,
+    omega: &S,
+    lo: f64,
+    hi: f64,
+    m: f64,
+) -> Result<Option<Change>> {
     let cur = ints[i];
-    let mut mins = local_minima(omega, cur.on, cur.off);
-    // Lowest first; equal values in time order (stable sort).
-    mins.sort_by(|&a, &b| omega[a].total_cmp(&omega[b]));
-    let within = |d: usize| (d as f64) >= lo && (d as f64) <= hi;
-    for at in mins {
-        if within(at - cur.on) && within(cur.off - at) {
-            let into = [Interval::new(cur.on, at), Interval::new(at, cur.off)];
-            ints[i] = into[0];
-            ints.insert(i + 1, into[1]);
-            return Some(Change::Split { from: cur, at, into, median: m });
-        }
+    // Both parts at most βM long: impossible when the movement is longer than 2βM (Ω of such
+    // a movement is not read at all; this bounds what one try reads by 2βM + 1 samples).
+    if cur.dur() as f64 > 2.0 * hi {
+        return Ok(None);
     }
-    None
+    let within = |d: usize| (d as f64) >= lo && (d as f64) <= hi;
+    // The admissible minimum with the lowest Ω, the earliest among equal values (the
+    // reference sorts the minima by Ω, stable, and takes the first admissible one).
+    let mut best: Option<(usize, f64)> = None;
+    let mut err = None;
+    for_each_local_minimum(omega, cur.on, cur.off, &mut |at| {
+        if !(within(at - cur.on) && within(cur.off - at)) || err.is_some() {
+            return;
+        }
+        match omega.get(at) {
+            Ok(v) => {
+                if best.is_none_or(|(_, b)| v.total_cmp(&b) == std::cmp::Ordering::Less) {
+                    best = Some((at, v));
+                }
+            }
+            Err(e) => err = Some(e),
+        }
+    })?;
+    if let Some(e) = err {
+        return Err(e);
+    }
+    let Some((at, _)) = best else { return Ok(None) };
+    let into = [Interval::new(cur.on, at), Interval::new(at, cur.off)];
+    ints[i] = into[0];
+    ints.insert(i + 1, into[1]);
+    Ok(Some(Change::Split { from: cur, at, into, median: m }))
 }
 
 #[cfg(test)]
@@ -302,11 +350,11 @@ mod tests {
         //           0    1    2    3    4    5    6    7    8
         let x = [0.0, 3.0, 1.0, 2.0, 0.5, 0.5, 0.5, 4.0, 0.0];
         // 2 is a strict minimum; 4..=6 a plateau → its centre 5; 0 and 8 are the ends.
-        assert_eq!(local_minima(&x, 0, 8), vec![2, 5]);
+        assert_eq!(local_minima(&x[..], 0, 8).unwrap(), vec![2, 5]);
         // Restricted to 3..=7 the plateau is still interior.
-        assert_eq!(local_minima(&x, 3, 7), vec![5]);
+        assert_eq!(local_minima(&x[..], 3, 7).unwrap(), vec![5]);
         // A plateau that reaches the end of the range is not a minimum.
-        assert_eq!(local_minima(&x, 2, 5), Vec::<usize>::new());
+        assert_eq!(local_minima(&x[..], 2, 5).unwrap(), Vec::<usize>::new());
     }
 
     #[test]
@@ -317,12 +365,12 @@ mod tests {
         // README rule: try the successor: 40..60 = 20 > 14: fails too → no change.
         let omega = vec![0.0; 100];
         let ints = iv(&[(0, 10), (28, 38), (40, 43), (50, 60), (70, 80)]);
-        let out = postprocess(ints.clone(), &omega, &readme());
+        let out = postprocess(ints.clone(), &omega[..], &readme()).unwrap();
         assert_eq!(out.intervals, ints);
         let ints = iv(&[(0, 10), (14, 24), (27, 37), (38, 41), (50, 60), (70, 80)]);
         // M = 10 (durations 10,10,10,3,10,10), αM 8, βM 14; 38..41 is 1 after 27..37 and
         // 9 before 50..60 → 27..41 (14 ≤ 14) accepted.
-        let out = postprocess(ints, &omega, &readme());
+        let out = postprocess(ints, &omega[..], &readme()).unwrap();
         assert_eq!(out.intervals, iv(&[(0, 10), (14, 24), (27, 41), (50, 60), (70, 80)]));
         assert_eq!(out.changes.len(), 1);
     }
@@ -335,13 +383,13 @@ mod tests {
         // Afterwards durations 10, 13, 12, 10 → M = 11, bounds [8.8, 15.4]: all fit.
         let omega = vec![0.0; 100];
         let ints = iv(&[(0, 10), (22, 30), (32, 35), (36, 48), (60, 70)]);
-        let out = postprocess(ints.clone(), &omega, &readme());
+        let out = postprocess(ints.clone(), &omega[..], &readme()).unwrap();
         // README: successor (gap 1) gives 32..48 = 16 > 14, then the predecessor (gap 2)
         // gives 22..35 = 13 ∈ [8, 14] → merged.
         assert_eq!(out.intervals, iv(&[(0, 10), (22, 35), (36, 48), (60, 70)]));
         // Code rule: only the successor, 16 < 14 is false → no merge.
         let code = PostParams { rule: MergeRule::Code, ..readme() };
-        let out = postprocess(ints, &omega, &code);
+        let out = postprocess(ints, &omega[..], &code).unwrap();
         assert_eq!(out.intervals.len(), 5);
     }
 
@@ -354,11 +402,11 @@ mod tests {
         let omega = vec![0.0; 100];
         let ints = iv(&[(0, 10), (20, 30), (40, 41), (43, 45), (60, 70)]);
         let code = PostParams { rule: MergeRule::Code, ..readme() };
-        let out = postprocess(ints.clone(), &omega, &code);
+        let out = postprocess(ints.clone(), &omega[..], &code).unwrap();
         assert_eq!(out.intervals, iv(&[(0, 10), (20, 30), (40, 45), (60, 70)]));
         // README: 40..41 with 43..45 → 5 < 8 fails; with 20..30 → 20..41 = 21 fails.
         // 43..45 with 40..41 (gap 2) → 5 fails; with 60..70 → 43..70 = 27 fails. No change.
-        let out = postprocess(ints.clone(), &omega, &readme());
+        let out = postprocess(ints.clone(), &omega[..], &readme()).unwrap();
         assert_eq!(out.intervals, ints);
     }
 
@@ -374,7 +422,7 @@ mod tests {
         omega[52] = 0.2;
         let ints = iv(&[(0, 10), (20, 30), (40, 62), (70, 80), (90, 99)]);
         // (90..99 has duration 9: within [8, 14].)
-        let out = postprocess(ints, &omega, &readme());
+        let out = postprocess(ints, &omega[..], &readme()).unwrap();
         assert_eq!(out.intervals, iv(&[(0, 10), (20, 30), (40, 52), (52, 62), (70, 80), (90, 99)]));
         assert_eq!(
             out.changes,
@@ -393,7 +441,7 @@ mod tests {
         let mut omega = vec![1.0; 100];
         omega[42] = 0.0;
         let ints = iv(&[(0, 10), (20, 30), (40, 62), (70, 80), (90, 99)]);
-        let out = postprocess(ints.clone(), &omega, &readme());
+        let out = postprocess(ints.clone(), &omega[..], &readme()).unwrap();
         assert_eq!(out.intervals, ints);
         assert_eq!(out.passes_run, 1);
     }
@@ -409,7 +457,7 @@ mod tests {
         // second pass that changes nothing).
         let omega = vec![0.0; 101];
         let ints = iv(&[(0, 2), (3, 5), (6, 14), (30, 40), (50, 60), (70, 80), (90, 100)]);
-        let out = postprocess(ints, &omega, &readme());
+        let out = postprocess(ints, &omega[..], &readme()).unwrap();
         assert_eq!(out.intervals, iv(&[(0, 14), (30, 40), (50, 60), (70, 80), (90, 100)]));
         assert_eq!(out.changes.len(), 2);
         assert_eq!(out.passes_run, 2);
@@ -417,19 +465,19 @@ mod tests {
 
     #[test]
     fn tiny_inputs() {
-        let omega = vec![0.0; 10];
-        assert!(postprocess(vec![], &omega, &readme()).intervals.is_empty());
+        let omega = [0.0; 10];
+        assert!(postprocess(vec![], &omega[..], &readme()).unwrap().intervals.is_empty());
         let one = iv(&[(2, 5)]);
-        assert_eq!(postprocess(one.clone(), &omega, &readme()).intervals, one);
+        assert_eq!(postprocess(one.clone(), &omega[..], &readme()).unwrap().intervals, one);
     }
 
     proptest::proptest! {
         #[test]
         fn any_signal_gives_ordered_movements(x in proptest::collection::vec(0.0f64..1.0, 0..400), th in 0.0f64..1.0) {
-            let ints = crate::segment::dynamos::runs_above(&x, th);
+            let ints = crate::segment::dynamos::runs_above(&x[..], th).unwrap();
             let n = ints.len();
             for rule in [MergeRule::Readme, MergeRule::Code] {
-                let out = postprocess(ints.clone(), &x, &PostParams { rule, ..PostParams::default() });
+                let out = postprocess(ints.clone(), &x[..], &PostParams { rule, ..PostParams::default() }).unwrap();
                 for w in out.intervals.windows(2) {
                     proptest::prop_assert!(w[0].on <= w[0].off && w[0].off <= w[1].on);
                 }

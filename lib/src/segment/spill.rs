@@ -60,18 +60,6 @@ impl Series for [f64] {
     }
 }
 
-impl Series for Vec<f64> {
-    fn len(&self) -> usize {
-        self.as_slice().len()
-    }
-    fn get(&self, i: usize) -> Result<f64> {
-        Series::get(self.as_slice(), i)
-    }
-    fn scan(&self, lo: usize, hi: usize, f: &mut dyn FnMut(usize, f64)) -> Result<()> {
-        self.as_slice().scan(lo, hi, f)
-    }
-}
-
 /// Samples `lo..lo + len` of another series, re-indexed from 0.
 pub struct Window<'a, S: Series + ?Sized> {
     pub inner: &'a S,
@@ -248,17 +236,19 @@ impl Series for Spill {
         let c = self.cache.borrow();
         c.v.as_slice().get(i - c.start).copied().ok_or_else(|| out_of_range(i, self.n))
     }
+    /// Reads `lo..hi` a block at a time into its own buffer (the cache is left alone, and
+    /// `f` may call `get` on the same spill).
     fn scan(&self, lo: usize, hi: usize, f: &mut dyn FnMut(usize, f64)) -> Result<()> {
         let hi = hi.min(self.n);
+        let mut buf = vec![0.0; BLOCK.min(hi.saturating_sub(lo))];
         let mut i = lo;
         while i < hi {
-            self.load(i)?;
-            let c = self.cache.borrow();
-            let end = (c.start + c.v.len()).min(hi);
-            for (k, &v) in c.v.as_slice().get(i - c.start..end - c.start).into_iter().flatten().enumerate() {
+            let b = &mut buf[..BLOCK.min(hi - i)];
+            self.read(i, b)?;
+            for (k, &v) in b.iter().enumerate() {
                 f(i + k, v);
             }
-            i = end;
+            i += b.len();
         }
         Ok(())
     }

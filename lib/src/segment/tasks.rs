@@ -7,6 +7,8 @@
 //! the previous task's end (the end of the gap) to the last active sample before the next gap.
 
 use super::postprocess::Interval;
+use super::spill::Series;
+use crate::error::{Error, Result};
 
 /// The result of the split.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -52,27 +54,27 @@ fn median(mut v: Vec<usize>) -> f64 {
 /// that isolates a group at either end of the recording that is short (span < half the
 /// median group span) behind a task-sized gap (≥ half the median of the K − 1 longest
 /// gaps): that group is not a task and is excluded (the r2g alignment wave). Otherwise the
-/// K − 1 longest gaps are cut.
-pub fn split_tasks(omega: &[f64], k: usize, frac: f64) -> Result<TaskSplit, String> {
+/// K − 1 longest gaps are cut. Two passes over Ω (its max, the active runs).
+pub fn split_tasks<S: Series + ?Sized>(omega: &S, k: usize, frac: f64) -> Result<TaskSplit> {
     if k == 0 {
-        return Err("--tasks must be at least 1".into());
+        return Err(Error::data("--tasks must be at least 1"));
     }
-    let max = omega.iter().copied().fold(0.0_f64, f64::max);
+    let max = super::dynamos::max_of(omega, 0, omega.len())?;
     if max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return Err("the angular velocity is zero throughout: no task to find".into());
+        return Err(Error::data("the angular velocity is zero throughout: no task to find"));
     }
-    let active = super::dynamos::runs_above(omega, frac * max);
+    let active = super::dynamos::runs_above(omega, frac * max)?;
     if active.is_empty() {
-        return Err("no sample moves: no task to find".into());
+        return Err(Error::data("no sample moves: no task to find"));
     }
     // Gaps between consecutive active runs: (start, end) of the inactive samples.
     let gaps: Vec<(usize, usize)> = active.windows(2).map(|w| (w[0].off + 1, w[1].on - 1)).collect();
     if gaps.len() + 1 < k {
-        return Err(format!(
+        return Err(Error::data(format!(
             "only {} bursts of movement above {:.0} % of the peak angular velocity: cannot split into {k} tasks",
             gaps.len() + 1,
             frac * 100.0
-        ));
+        )));
     }
     let (base, base_cut) = groups(&active, &gaps, k - 1);
     if gaps.len() >= k {
@@ -111,12 +113,12 @@ mod tests {
         // max = 1, threshold 0.1. Active runs: 2..3, 6..6, 12..13, 15..16 → gaps 4..5 (2
         // samples), 7..11 (5), 14..14 (1). K = 2 → split at 7..11: tasks 2..6 and 12..16.
         // K = 3 → also at 4..5: 2..3, 6..6, 12..16.
-        let mut x = vec![0.0; 20];
+        let mut x = [0.0; 20];
         for i in [2, 3, 6, 12, 13, 15, 16] {
             x[i] = 1.0;
         }
         x[18] = 0.1; // exactly at the threshold: not active
-        let tasks = |k| split_tasks(&x, k, 0.1).unwrap().tasks;
+        let tasks = |k| split_tasks(&x[..], k, 0.1).unwrap().tasks;
         // K = 2: a third cut would be 4..5 (2 samples ≥ half of the 5-sample gap? no: 2 < 2.5)
         // → no exclusion.
         assert_eq!(tasks(2), vec![Interval::new(2, 6), Interval::new(12, 16)]);
@@ -125,19 +127,22 @@ mod tests {
         // excluded.
         assert_eq!(tasks(3), vec![Interval::new(2, 3), Interval::new(6, 6), Interval::new(12, 16)]);
         assert_eq!(tasks(1), vec![Interval::new(2, 16)]);
-        assert!(split_tasks(&x, 5, 0.1).unwrap_err().contains("only 4 bursts"));
-        assert!(split_tasks(&[0.0; 5], 1, 0.1).is_err());
-        assert!(split_tasks(&x, 0, 0.1).is_err());
+        assert!(split_tasks(&x[..], 5, 0.1).unwrap_err().to_string().contains("only 4 bursts"));
+        assert!(split_tasks(&[0.0; 5][..], 1, 0.1).is_err());
+        assert!(split_tasks(&x[..], 0, 0.1).is_err());
     }
 
     #[test]
     fn equal_gaps_split_the_earlier_first() {
         // Runs 0, 3, 6 → gaps 1..2 and 4..5 (both 2 samples); K = 2 takes 1..2.
-        let mut x = vec![0.0; 7];
+        let mut x = [0.0; 7];
         x[0] = 1.0;
         x[3] = 1.0;
         x[6] = 1.0;
-        assert_eq!(split_tasks(&x, 2, 0.1).unwrap().tasks, vec![Interval::new(0, 0), Interval::new(3, 6)]);
+        assert_eq!(
+            split_tasks(&x[..], 2, 0.1).unwrap().tasks,
+            vec![Interval::new(0, 0), Interval::new(3, 6)]
+        );
     }
 
     #[test]
@@ -155,7 +160,7 @@ mod tests {
                 *v = 1.0;
             }
         }
-        let s = split_tasks(&x, 2, 0.1).unwrap();
+        let s = split_tasks(&x[..], 2, 0.1).unwrap();
         assert_eq!(s.tasks, vec![Interval::new(13, 26), Interval::new(37, 50)]);
         assert_eq!(s.excluded, Some(Interval::new(0, 2)));
         // Without the burst the two tasks split at their 10-sample gap and nothing is excluded
@@ -163,7 +168,7 @@ mod tests {
         for v in &mut x[0..=2] {
             *v = 0.0;
         }
-        let s = split_tasks(&x, 2, 0.1).unwrap();
+        let s = split_tasks(&x[..], 2, 0.1).unwrap();
         assert_eq!(s.tasks, vec![Interval::new(13, 26), Interval::new(37, 50)]);
         assert_eq!(s.excluded, None);
     }

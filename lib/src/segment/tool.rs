@@ -2,12 +2,22 @@
 //! global max of Ω), segment it, write every record back with `moving`, `movement`, `task`
 //! and `phase` appended (records out = records in, same order), and optionally a report.
 //!
-//! Memory: two passes over the stream. Pass 1 keeps `t` and `gyr` (32 bytes a sample);
-//! pass 2 reads the records again — from the input file when it is a regular file, else
-//! from a temporary copy written in pass 1 — and appends the labels, made 64 k samples at a
-//! time. During the segmentation `gyr` is dropped once Ω (8 bytes a sample) is known; a
-//! record is re-parsed only when it already carries one of the four output fields (a second
-//! run), which are then replaced in place.
+//! Memory is bounded whatever the length of the recording (issue 10): every per-sample
+//! series lives in a temporary file in `$TMPDIR` ([`super::spill`]), never in RAM.
+//! - Pass 1 reads the records once: `t` goes to a spill (8 bytes a sample), `gyr` to another
+//!   (24 bytes a sample), and, when the input is not a regular file, the record text to a
+//!   temporary copy for pass 2.
+//! - The sampling rate (exact median step, [`super::dynamos::median_step`]) is found by
+//!   passes over the `t` spill; each gyroscope axis is low-pass filtered by a streaming
+//!   [`super::zerophase::ZeroPhase`] (bit for bit SciPy's `sosfiltfilt`), the `gyr` spill is
+//!   removed, and Ω (8 bytes a sample) is written to its own spill.
+//! - [`super::segment_series`] reads Ω in whole passes (max, task split, threshold, runs)
+//!   and one movement at a time (post-processing, refinement, peaks); `t` only at movement
+//!   boundaries. What stays in memory is per movement (a few tens of bytes each).
+//! - Pass 2 reads the records again — from the input file when it is a regular file, else
+//!   from the copy — and appends the labels, made 64 k samples at a time. A record is
+//!   re-parsed only when it already carries one of the four output fields (a second run),
+//!   which are then replaced in place.
 
 use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -16,9 +26,12 @@ use serde::Serialize;
 
 use super::events::Reference;
 use super::postprocess::{Change, Interval};
+use super::spill::{Series, Spill, SpillWriter};
+use super::zerophase::ZeroPhase;
 use super::{Label, Params, Segmentation};
 use crate::cli::{self, LineMap, Lines, TempFile};
 use crate::error::{Error, Result};
+use crate::filter::Lowpass;
 use crate::schema::{GYR, MOVEMENT, MOVING, PHASE, TASK};
 use crate::stream::Record;
 
@@ -35,15 +48,14 @@ enum Source {
     Copy(TempFile),
 }
 
-/// A recording: the numbers the segmentation needs, and where its records are.
+/// A recording: the numbers the segmentation needs (on disk), and where its records are.
 pub struct Recording {
     pub name: String,
-    pub t: Vec<f64>,
-    /// Emptied by [`run`] once Ω is computed.
-    pub gyr: Vec<[f64; 3]>,
+    /// Timestamps, s.
+    pub t: Spill,
+    /// Angular velocity, x y z of each sample in turn (3 per sample); `None` once Ω is made.
+    gyr: Option<Spill>,
     source: Source,
-    /// Records that already have an output field, by sample index.
-    reparse: Vec<usize>,
     /// Input line of each sample.
     lines: LineMap,
     /// Bytes of record text (trimmed lines), to check that pass 2 reads the same records.
@@ -61,28 +73,23 @@ impl Recording {
                 (Source::Copy(f), Some(w))
             }
         };
-        let mut rec = Recording {
-            name: r.name().to_owned(),
-            t: Vec::new(),
-            gyr: Vec::new(),
-            source,
-            reparse: Vec::new(),
-            lines: LineMap::default(),
-            text_bytes: 0,
-        };
+        let name = r.name().to_owned();
+        let (mut t, mut gyr) =
+            (SpillWriter::new("dynamos-segment-t")?, SpillWriter::new("dynamos-segment-gyr")?);
+        let mut lines = LineMap::default();
+        let mut text_bytes = 0;
         let mut buf = Vec::with_capacity(1 << 17);
         while let Some(x) = r.next_record()? {
-            let i = rec.t.len();
-            rec.t.push(x.f64("t").map_err(|m| r.err(m))?);
-            rec.gyr.push(x.vec3(GYR).map_err(|m| r.err(m))?);
-            rec.lines.push(i, x.line_no);
+            let i = t.len();
+            t.push(x.f64("t").map_err(|m| r.err(m))?)?;
+            for v in x.vec3(GYR).map_err(|m| r.err(m))? {
+                gyr.push(v)?;
+            }
+            lines.push(i, x.line_no);
             let start = buf.len();
             x.write_to(&mut buf);
-            rec.text_bytes += (buf.len() - start - 1) as u64;
-            if Self::has_output_field(&x, &buf[start..]) {
-                rec.reparse.push(i);
-            }
-            match (&mut copy, &rec.source) {
+            text_bytes += (buf.len() - start - 1) as u64;
+            match (&mut copy, &source) {
                 (Some(w), Source::Copy(f)) if buf.len() >= 1 << 16 => {
                     w.write_all(&buf).map_err(|e| Error::io(f.path().display().to_string(), &e))?;
                     buf.clear();
@@ -91,15 +98,26 @@ impl Recording {
                 _ => {}
             }
         }
-        if let (Some(mut w), Source::Copy(f)) = (copy, &rec.source) {
+        if let (Some(mut w), Source::Copy(f)) = (copy, &source) {
             let io = |e: std::io::Error| Error::io(f.path().display().to_string(), &e);
             w.write_all(&buf).map_err(io)?;
             w.flush().map_err(io)?;
         }
-        if rec.t.is_empty() {
-            return Err(Error::data_in(rec.name, "no samples to segment"));
+        if t.is_empty() {
+            return Err(Error::data_in(name, "no samples to segment"));
         }
-        Ok(rec)
+        Ok(Recording { name, t: t.finish()?, gyr: Some(gyr.finish()?), source, lines, text_bytes })
+    }
+
+    /// Segment the recording (once: the `gyr` spill is consumed). The same operations as
+    /// [`super::segment`] on the same numbers, so the same result.
+    pub fn segment(&mut self, p: &Params) -> Result<Segmentation> {
+        p.validate()?;
+        let fs_hz = super::dynamos::sampling_rate(&self.t)?;
+        let lp = Lowpass::butter(p.order, p.cutoff_hz, fs_hz)?;
+        let gyr = self.gyr.take().ok_or_else(|| Error::data("the recording was already segmented"))?;
+        let omega = omega(gyr, &lp)?;
+        super::segment_series(&omega, &self.t, fs_hz, p)
     }
 
     /// Input line of sample `i`.
@@ -107,9 +125,9 @@ impl Recording {
         self.lines.line_of(i)
     }
 
-    /// Whether the record may carry an output field: a cheap scan of its text for the
-    /// quoted names (or any escape, which could spell one), confirmed by a real look-up.
-    fn has_output_field(x: &Record, text: &[u8]) -> bool {
+    /// Whether the record text may carry an output field: a cheap scan for the quoted
+    /// names (or any escape, which could spell one), to be confirmed by a real look-up.
+    fn may_have_output_field(text: &[u8]) -> bool {
         let mut maybe = text.contains(&b'\\');
         let mut rest = text;
         while let (false, Some(p)) = (maybe, rest.iter().position(|&b| b == b'"')) {
@@ -117,15 +135,15 @@ impl Recording {
             maybe =
                 [&b"moving\""[..], b"movement\"", b"task\"", b"phase\""].iter().any(|k| rest.starts_with(k));
         }
-        maybe && [MOVING, MOVEMENT, TASK, PHASE].iter().any(|k| x.has(k))
+        maybe
     }
 
     pub fn len(&self) -> usize {
-        self.t.len()
+        Series::len(&self.t)
     }
 
     pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
+        self.len() == 0
     }
 
     /// Write every record with its labels appended.
@@ -150,7 +168,6 @@ impl Recording {
         let f = std::fs::File::open(path).map_err(|e| Error::io(name.clone(), &e))?;
         let mut lines = Lines::new(BufReader::with_capacity(1 << 16, f), name.clone());
         let changed = || Error::data_in(self.name.clone(), "the input changed while it was being read");
-        let mut again = self.reparse.iter().peekable();
         let mut buf = Vec::with_capacity(1 << 17);
         let n = self.len();
         let mut bytes = 0u64;
@@ -166,10 +183,16 @@ impl Recording {
                 _ => return Err(changed()),
             };
             bytes += line.len() as u64;
-            match again.next_if(|&&j| j == i) {
-                Some(_) => {
+            let again = match Self::may_have_output_field(line) {
+                true => {
                     let text = String::from_utf8(line.to_vec()).map_err(|_| changed())?;
-                    let mut r = Record::parse(text).map_err(|_| changed())?;
+                    let r = Record::parse(text).map_err(|_| changed())?;
+                    [MOVING, MOVEMENT, TASK, PHASE].iter().any(|k| r.has(k)).then_some(r)
+                }
+                false => None,
+            };
+            match again {
+                Some(mut r) => {
                     r.set(MOVING, &l.movement.is_some());
                     r.set(MOVEMENT, &l.movement);
                     r.set(TASK, &l.task);
@@ -223,13 +246,32 @@ fn push_opt(buf: &mut Vec<u8>, key: &[u8], v: Option<u32>) {
     }
 }
 
+/// Ω of the interleaved angular velocity `gyr`: each axis through a [`ZeroPhase`] (spilled),
+/// then `sqrt((x² + y²) + z²)` sample by sample, in the order of [`super::dynamos::omega`],
+/// into a spill. `gyr` is removed once read.
+fn omega(gyr: Spill, lp: &Lowpass) -> Result<Spill> {
+    let mut axes = [ZeroPhase::new(lp)?, ZeroPhase::new(lp)?, ZeroPhase::new(lp)?];
+    for (k, v) in gyr.iter()?.enumerate() {
+        axes[k % 3].push(v?)?;
+    }
+    drop(gyr);
+    let [x, y, z] = axes;
+    // Errors in the order of the in-memory filter: x, then y, then z.
+    let (x, y, z) = (x.finish()?, y.finish()?, z.finish()?);
+    let mut out = SpillWriter::new("dynamos-segment-omega")?;
+    for ((a, b), c) in x.iter()?.zip(y.iter()?).zip(z.iter()?) {
+        let (a, b, c) = (a?, b?, c?);
+        out.push((((0.0 + a * a) + b * b) + c * c).sqrt())?;
+    }
+    out.finish()
+}
+
 /// `dynamos-segment` (the default mode).
 pub fn run(input: Option<&Path>, opts: &Options) -> Result<()> {
     opts.params.validate()?;
     let mut rec = Recording::read(input)?;
-    let seg = super::segment(&rec.t, &rec.gyr, &opts.params).map_err(|e| e.in_input(rec.name.clone()))?;
-    rec.gyr = Vec::new();
-    let gaps = time_gaps(&rec);
+    let seg = rec.segment(&opts.params).map_err(|e| e.in_input(rec.name.clone()))?;
+    let gaps = time_gaps(&rec)?;
     for g in &gaps {
         eprintln!(
             "dynamos-segment: warning: {}:{}: gap of {:.3} s in t before this sample (median step {:.4} s); \
@@ -261,8 +303,8 @@ pub fn run(input: Option<&Path>, opts: &Options) -> Result<()> {
     let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
     rec.write_segmented(&seg, &mut out)?;
     if let Some(path) = &opts.report {
-        let mut value =
-            serde_json::to_value(report(&rec, &seg, &opts.params)).map_err(|e| Error::data(e.to_string()))?;
+        let mut value = serde_json::to_value(report(&rec, &seg, &opts.params)?)
+            .map_err(|e| Error::data(e.to_string()))?;
         if let Some(obj) = value.as_object_mut() {
             obj.insert("time_gaps".into(), serde_json::to_value(&gaps).unwrap_or_default());
         }
@@ -286,26 +328,29 @@ pub struct TimeGap {
 /// A step counts as a gap when it exceeds this many median steps.
 pub const GAP_FACTOR: f64 = 3.0;
 
-/// Steps of `t` longer than `GAP_FACTOR` median steps.
-pub fn time_gaps(rec: &Recording) -> Vec<TimeGap> {
+/// Steps of `t` longer than `GAP_FACTOR` median steps (passes over the `t` spill).
+pub fn time_gaps(rec: &Recording) -> Result<Vec<TimeGap>> {
     let t = &rec.t;
-    let mut dts: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    if dts.is_empty() {
-        return Vec::new();
+    if Series::len(t) < 2 {
+        return Ok(Vec::new());
     }
-    dts.sort_by(f64::total_cmp);
-    let median = dts[dts.len() / 2];
-    t.windows(2)
-        .enumerate()
-        .filter(|(_, w)| w[1] - w[0] > GAP_FACTOR * median)
-        .map(|(i, w)| TimeGap {
-            line: rec.line_of(i + 1),
-            t_before_s: w[0],
-            t_after_s: w[1],
-            dt_s: w[1] - w[0],
-            median_step_s: median,
-        })
-        .collect()
+    let median = super::dynamos::median_step(t)?;
+    let mut out = Vec::new();
+    let mut prev: Option<f64> = None;
+    t.scan(0, Series::len(t), &mut |i, v| {
+        if let Some(p) = prev.replace(v)
+            && v - p > GAP_FACTOR * median
+        {
+            out.push(TimeGap {
+                line: rec.line_of(i),
+                t_before_s: p,
+                t_after_s: v,
+                dt_s: v - p,
+                median_step_s: median,
+            });
+        }
+    })?;
+    Ok(out)
 }
 
 #[derive(Serialize)]
@@ -392,52 +437,54 @@ pub struct Report<'a> {
     pub corrected_tasks: Vec<usize>,
 }
 
-fn span(t: &[f64], i: &Interval) -> [f64; 2] {
-    [t[i.on], t[i.off]]
+fn span<T: Series + ?Sized>(t: &T, i: &Interval) -> Result<[f64; 2]> {
+    Ok([t.get(i.on)?, t.get(i.off)?])
 }
 
-/// The report of one segmentation.
-pub fn report<'a>(rec: &'a Recording, seg: &'a Segmentation, params: &'a Params) -> Report<'a> {
+/// The report of one segmentation (reads `t` at the movement boundaries from its spill).
+pub fn report<'a>(rec: &'a Recording, seg: &'a Segmentation, params: &'a Params) -> Result<Report<'a>> {
     let t = &rec.t;
     let ints = &seg.post.intervals;
     let movements = ints
         .iter()
         .enumerate()
         .map(|(k, m)| {
-            let f = seg.feat(t, k);
-            MovementRow {
+            let f = seg.feat(t, k)?;
+            Ok(MovementRow {
                 movement: k + 1,
-                onset_s: t[m.on],
-                offset_s: t[m.off],
+                onset_s: f.on_s,
+                offset_s: f.off_s,
                 onset_sample: m.on,
                 offset_sample: m.off,
                 duration_s: f.dur(),
                 peak_omega_rad_s: f.height,
-            }
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>>>()?;
     let dt = 1.0 / seg.fs_hz;
     let corrections = seg
         .post
         .changes
         .iter()
-        .map(|c| match c {
-            Change::Merge { parts, into, median } => CorrectionRow {
-                kind: "merge",
-                from_s: parts.iter().map(|i| span(t, i)).collect(),
-                into_s: vec![span(t, into)],
-                at_s: None,
-                median_s: median * dt,
-            },
-            Change::Split { from, at, into, median } => CorrectionRow {
-                kind: "split",
-                from_s: vec![span(t, from)],
-                into_s: into.iter().map(|i| span(t, i)).collect(),
-                at_s: Some(t[*at]),
-                median_s: median * dt,
-            },
+        .map(|c| {
+            Ok(match c {
+                Change::Merge { parts, into, median } => CorrectionRow {
+                    kind: "merge",
+                    from_s: parts.iter().map(|i| span(t, i)).collect::<Result<_>>()?,
+                    into_s: vec![span(t, into)?],
+                    at_s: None,
+                    median_s: median * dt,
+                },
+                Change::Split { from, at, into, median } => CorrectionRow {
+                    kind: "split",
+                    from_s: vec![span(t, from)?],
+                    into_s: into.iter().map(|i| span(t, i)).collect::<Result<_>>()?,
+                    at_s: Some(t.get(*at)?),
+                    median_s: median * dt,
+                },
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>>>()?;
     let mut incomplete_tasks = Vec::new();
     let mut corrected_tasks = Vec::new();
     let tasks = seg.tasks.as_ref().map(|ts| {
@@ -449,18 +496,19 @@ pub fn report<'a>(rec: &'a Recording, seg: &'a Segmentation, params: &'a Params)
                     .iter()
                     .enumerate()
                     .map(|(j, &p)| {
-                        let f = seg.feat(t, p);
-                        PhaseRow {
+                        let f = seg.feat(t, p)?;
+                        let next_on = task.phases.get(j + 1).map(|&q| t.get(ints[q].on)).transpose()?;
+                        Ok(PhaseRow {
                             phase: j + 1,
                             movement: p + 1,
                             onset_s: f.on_s,
                             offset_s: f.off_s,
                             duration_s: f.dur(),
                             height_rad_s: f.height,
-                            gap_after_s: task.phases.get(j + 1).map(|&q| t[ints[q].on] - f.off_s),
-                        }
+                            gap_after_s: next_on.map(|on| on - f.off_s),
+                        })
                     })
-                    .collect();
+                    .collect::<Result<_>>()?;
                 let dropped: Vec<usize> =
                     task.movements.iter().filter(|m| !task.phases.contains(m)).map(|m| m + 1).collect();
                 if phases.len() < 4 {
@@ -469,21 +517,22 @@ pub fn report<'a>(rec: &'a Recording, seg: &'a Segmentation, params: &'a Params)
                 if !dropped.is_empty() {
                     corrected_tasks.push(ti + 1);
                 }
-                TaskRow {
+                Ok(TaskRow {
                     task: ti + 1,
                     onset_s: phases.first().map(|p| p.onset_s),
                     offset_s: phases.last().map(|p| p.offset_s),
-                    split_span_s: span(t, &task.span),
+                    split_span_s: span(t, &task.span)?,
                     movements: task.movements.iter().map(|m| m + 1).collect(),
                     incomplete: phases.len() < 4,
                     phases,
                     dropped,
                     event_cost: task.cost,
-                }
+                })
             })
-            .collect()
+            .collect::<Result<Vec<_>>>()
     });
-    Report {
+    let tasks = tasks.transpose()?;
+    Ok(Report {
         tool: "dynamos-segment",
         input: &rec.name,
         samples: rec.len(),
@@ -491,8 +540,8 @@ pub fn report<'a>(rec: &'a Recording, seg: &'a Segmentation, params: &'a Params)
         params,
         omega_max_rad_s: seg.omega_max,
         threshold_rad_s: seg.threshold,
-        region_s: span(t, &seg.region),
-        excluded_burst_s: seg.excluded.as_ref().map(|e| span(t, e)),
+        region_s: span(t, &seg.region)?,
+        excluded_burst_s: seg.excluded.as_ref().map(|e| span(t, e)).transpose()?,
         movements_before_postprocessing: seg.raw.len(),
         passes_run: seg.post.passes_run,
         corrections,
@@ -501,7 +550,7 @@ pub fn report<'a>(rec: &'a Recording, seg: &'a Segmentation, params: &'a Params)
         event_reference: seg.reference.as_ref(),
         incomplete_tasks,
         corrected_tasks,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -537,10 +586,65 @@ mod gap_tests {
         }
         std::fs::write(&path, text).unwrap();
         let rec = Recording::read(Some(&path)).unwrap();
-        let gaps = time_gaps(&rec);
+        let gaps = time_gaps(&rec).unwrap();
         std::fs::remove_file(&path).unwrap();
         assert_eq!(gaps.len(), 1);
         assert_eq!(gaps[0].line, 52);
         assert!((gaps[0].dt_s - 0.51).abs() < 1e-12 && (gaps[0].median_step_s - 0.01).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod spill_tests {
+    use super::*;
+
+    #[test]
+    fn the_spilled_path_equals_the_in_memory_segmentation() {
+        // Two tasks of four phases, one phase a double bump (a long movement with a dip: split)
+        // and a small extra movement (merged or dropped), at 100 Hz with jittered timestamps,
+        // through a file: Ω, t and gyr on disk. Same intervals, changes, peaks, threshold and
+        // labels as `segment` on the numbers in memory.
+        let mut b = Vec::new();
+        for task in 0..2 {
+            let t0 = 1.0 + 25.0 * task as f64;
+            for j in 0..4 {
+                b.push((t0 + 3.0 * j as f64, 1.5, 2.0 + 0.1 * j as f64));
+            }
+            b.push((t0 + 12.0, 1.5, 2.0));
+            b.push((t0 + 13.2, 1.5, 2.0));
+        }
+        b.push((28.6, 0.3, 0.8));
+        let (mut t, g) = super::super::tests::bumps(6000, &b);
+        for (i, ti) in t.iter_mut().enumerate() {
+            *ti += 1e-5 * ((i * 7919) % 13) as f64;
+        }
+        let path = std::env::temp_dir().join(format!("imutraj-spill-{}.ndjson", std::process::id()));
+        let mut text = String::new();
+        for (ti, gi) in t.iter().zip(&g) {
+            text.push_str(&format!("{{\"t\":{ti},\"gyr\":[{},{},{}]}}\n", gi[0], gi[1], gi[2]));
+        }
+        std::fs::write(&path, text).unwrap();
+        for p in [
+            Params { tasks: Some(2), ..Params::default() },
+            Params { tasks: Some(2), refine: Some(0.05), ..Params::default() },
+            Params { threshold: super::super::dynamos::Threshold::Otsu, ..Params::default() },
+        ] {
+            let mut rec = Recording::read(Some(&path)).unwrap();
+            let got = rec.segment(&p).unwrap();
+            let want = super::super::segment(&t, &g, &p).unwrap();
+            assert!(want.post.changes.iter().any(|c| matches!(c, Change::Split { .. })), "no split tried");
+            assert_eq!(got.post.intervals, want.post.intervals);
+            assert_eq!(got.post.changes, want.post.changes);
+            assert_eq!(got.raw, want.raw);
+            assert_eq!(got.heights, want.heights);
+            assert_eq!(
+                (got.threshold, got.omega_max, got.fs_hz),
+                (want.threshold, want.omega_max, want.fs_hz)
+            );
+            assert_eq!(got.labels(), want.labels());
+            // Spilled once only.
+            assert!(rec.segment(&p).is_err());
+        }
+        std::fs::remove_file(&path).unwrap();
     }
 }
