@@ -145,6 +145,7 @@ impl SpillWriter {
             f: RefCell::new(f),
             n,
             cache: RefCell::new(Cache { start: usize::MAX, v: Vec::new() }),
+            scratch: RefCell::new(Vec::new()),
         })
     }
 }
@@ -161,6 +162,8 @@ pub struct Spill {
     f: RefCell<File>,
     n: usize,
     cache: RefCell<Cache>,
+    /// Bytes of the last read or write (kept to avoid an allocation a block).
+    scratch: RefCell<Vec<u8>>,
 }
 
 impl Spill {
@@ -178,7 +181,8 @@ impl Spill {
         if lo + out.len() > self.n {
             return Err(out_of_range(lo + out.len(), self.n));
         }
-        let mut bytes = vec![0u8; 8 * out.len()];
+        let mut bytes = self.scratch.borrow_mut();
+        bytes.resize(8 * out.len(), 0);
         let mut f = self.f.borrow_mut();
         f.seek(SeekFrom::Start(8 * lo as u64)).map_err(|e| self.io(e))?;
         f.read_exact(&mut bytes).map_err(|e| self.io(e))?;
@@ -196,9 +200,11 @@ impl Spill {
             return Err(out_of_range(lo + v.len(), self.n));
         }
         self.cache.get_mut().start = usize::MAX;
-        let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let bytes = self.scratch.get_mut();
+        bytes.clear();
+        bytes.extend(v.iter().flat_map(|x| x.to_le_bytes()));
         let f = self.f.get_mut();
-        let r = f.seek(SeekFrom::Start(8 * lo as u64)).and_then(|_| f.write_all(&bytes));
+        let r = f.seek(SeekFrom::Start(8 * lo as u64)).and_then(|_| f.write_all(bytes));
         r.map_err(|e| self.io(e))
     }
 

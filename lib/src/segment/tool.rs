@@ -26,7 +26,7 @@ use serde::Serialize;
 
 use super::events::Reference;
 use super::postprocess::{Change, Interval};
-use super::spill::{Series, Spill, SpillWriter};
+use super::spill::{BLOCK, Series, Spill, SpillWriter};
 use super::zerophase::ZeroPhase;
 use super::{Label, Params, Segmentation};
 use crate::cli::{self, LineMap, Lines, TempFile};
@@ -60,6 +60,8 @@ pub struct Recording {
     lines: LineMap,
     /// Bytes of record text (trimmed lines), to check that pass 2 reads the same records.
     text_bytes: u64,
+    /// The median step of `t`, once computed.
+    median_step: std::cell::Cell<Option<f64>>,
 }
 
 impl Recording {
@@ -106,18 +108,37 @@ impl Recording {
         if t.is_empty() {
             return Err(Error::data_in(name, "no samples to segment"));
         }
-        Ok(Recording { name, t: t.finish()?, gyr: Some(gyr.finish()?), source, lines, text_bytes })
+        Ok(Recording {
+            name,
+            t: t.finish()?,
+            gyr: Some(gyr.finish()?),
+            source,
+            lines,
+            text_bytes,
+            median_step: Default::default(),
+        })
     }
 
     /// Segment the recording (once: the `gyr` spill is consumed). The same operations as
     /// [`super::segment`] on the same numbers, so the same result.
     pub fn segment(&mut self, p: &Params) -> Result<Segmentation> {
         p.validate()?;
-        let fs_hz = super::dynamos::sampling_rate(&self.t)?;
+        let fs_hz = 1.0 / self.median_step()?;
         let lp = Lowpass::butter(p.order, p.cutoff_hz, fs_hz)?;
         let gyr = self.gyr.take().ok_or_else(|| Error::data("the recording was already segmented"))?;
         let omega = omega(gyr, &lp)?;
         super::segment_series(&omega, &self.t, fs_hz, p)
+    }
+
+    /// The median step of `t` ([`super::dynamos::median_step`]; passes over the spill the
+    /// first time only). Fewer than two samples: the sampling-rate error.
+    pub fn median_step(&self) -> Result<f64> {
+        if let Some(m) = self.median_step.get() {
+            return Ok(m);
+        }
+        let m = super::dynamos::median_step(&self.t)?;
+        self.median_step.set(Some(m));
+        Ok(m)
     }
 
     /// Input line of sample `i`.
@@ -250,18 +271,31 @@ fn push_opt(buf: &mut Vec<u8>, key: &[u8], v: Option<u32>) {
 /// then `sqrt((x² + y²) + z²)` sample by sample, in the order of [`super::dynamos::omega`],
 /// into a spill. `gyr` is removed once read.
 fn omega(gyr: Spill, lp: &Lowpass) -> Result<Spill> {
-    let mut axes = [ZeroPhase::new(lp)?, ZeroPhase::new(lp)?, ZeroPhase::new(lp)?];
-    for (k, v) in gyr.iter()?.enumerate() {
-        axes[k % 3].push(v?)?;
+    let [mut x, mut y, mut z] = [ZeroPhase::new(lp)?, ZeroPhase::new(lp)?, ZeroPhase::new(lp)?];
+    let n = Series::len(&gyr) / 3;
+    let mut buf = vec![0.0; 3 * BLOCK];
+    for lo in (0..n).step_by(BLOCK) {
+        let b = &mut buf[..3 * (BLOCK.min(n - lo))];
+        gyr.read(3 * lo, b)?;
+        for v in b.chunks_exact(3) {
+            x.push(v[0])?;
+            y.push(v[1])?;
+            z.push(v[2])?;
+        }
     }
     drop(gyr);
-    let [x, y, z] = axes;
     // Errors in the order of the in-memory filter: x, then y, then z.
     let (x, y, z) = (x.finish()?, y.finish()?, z.finish()?);
     let mut out = SpillWriter::new("dynamos-segment-omega")?;
-    for ((a, b), c) in x.iter()?.zip(y.iter()?).zip(z.iter()?) {
-        let (a, b, c) = (a?, b?, c?);
-        out.push((((0.0 + a * a) + b * b) + c * c).sqrt())?;
+    let (mut bx, mut by, mut bz) = (vec![0.0; BLOCK], vec![0.0; BLOCK], vec![0.0; BLOCK]);
+    for lo in (0..n).step_by(BLOCK) {
+        let m = BLOCK.min(n - lo);
+        x.read(lo, &mut bx[..m])?;
+        y.read(lo, &mut by[..m])?;
+        z.read(lo, &mut bz[..m])?;
+        for ((a, b), c) in bx[..m].iter().zip(&by[..m]).zip(&bz[..m]) {
+            out.push((((0.0 + a * a) + b * b) + c * c).sqrt())?;
+        }
     }
     out.finish()
 }
@@ -334,7 +368,7 @@ pub fn time_gaps(rec: &Recording) -> Result<Vec<TimeGap>> {
     if Series::len(t) < 2 {
         return Ok(Vec::new());
     }
-    let median = super::dynamos::median_step(t)?;
+    let median = rec.median_step()?;
     let mut out = Vec::new();
     let mut prev: Option<f64> = None;
     t.scan(0, Series::len(t), &mut |i, v| {
