@@ -337,14 +337,95 @@ pub fn run(input: Option<&Path>, opts: &Options) -> Result<()> {
     let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
     rec.write_segmented(&seg, &mut out)?;
     if let Some(path) = &opts.report {
-        let mut value = serde_json::to_value(report(&rec, &seg, &opts.params)?)
-            .map_err(|e| Error::data(e.to_string()))?;
-        if let Some(obj) = value.as_object_mut() {
-            obj.insert("time_gaps".into(), serde_json::to_value(&gaps).unwrap_or_default());
-        }
-        cli::write_json(path, &value)?;
+        let name = path.display().to_string();
+        let r = report(&rec, &seg, &opts.params)?;
+        let f = std::fs::File::create(path).map_err(|e| Error::io(name.clone(), &e))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        write_report(&mut w, &r, &gaps).and_then(|_| w.flush()).map_err(|e| Error::io(name, &e))?;
     }
     Ok(())
+}
+
+fn value<T: Serialize + ?Sized>(v: &T) -> std::io::Result<serde_json::Value> {
+    serde_json::to_value(v).map_err(std::io::Error::other)
+}
+
+/// A JSON value, pretty-printed as `serde_json::to_string_pretty` of its `Value` (object
+/// keys sorted, 2-space indent) and indented by `indent` spaces after every line break
+/// (JSON text has no raw line break inside strings).
+fn write_pretty<W: Write>(w: &mut W, v: &serde_json::Value, indent: usize) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(v).map_err(std::io::Error::other)?;
+    let pad = " ".repeat(indent);
+    for (k, line) in text.split('\n').enumerate() {
+        if k > 0 {
+            w.write_all(b"\n")?;
+            w.write_all(pad.as_bytes())?;
+        }
+        w.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// A JSON array of `items` at depth 1 of the report, one element converted at a time.
+fn write_array<W: Write, T: Serialize>(w: &mut W, items: &[T]) -> std::io::Result<()> {
+    if items.is_empty() {
+        return w.write_all(b"[]");
+    }
+    w.write_all(b"[")?;
+    for (k, x) in items.iter().enumerate() {
+        w.write_all(if k == 0 { b"\n    " } else { b",\n    " })?;
+        write_pretty(w, &value(x)?, 4)?;
+    }
+    w.write_all(b"\n  ]")
+}
+
+/// The report with `time_gaps` added, byte for byte what `cli::write_json` writes of its
+/// `serde_json::Value` (keys sorted at every level, pretty, a final newline), without the
+/// `Value` of the whole report in memory: the long arrays (movements, corrections, tasks,
+/// gaps) are converted one element at a time.
+fn write_report<W: Write>(w: &mut W, r: &Report, gaps: &[TimeGap]) -> std::io::Result<()> {
+    enum Part<'a> {
+        One(serde_json::Value),
+        Movements(&'a [MovementRow]),
+        Corrections(&'a [CorrectionRow]),
+        Tasks(&'a [TaskRow]),
+        Gaps(&'a [TimeGap]),
+    }
+    let mut parts: Vec<(&str, Part)> = vec![
+        ("tool", Part::One(value(&r.tool)?)),
+        ("input", Part::One(value(&r.input)?)),
+        ("samples", Part::One(value(&r.samples)?)),
+        ("fs_hz", Part::One(value(&r.fs_hz)?)),
+        ("params", Part::One(value(r.params)?)),
+        ("omega_max_rad_s", Part::One(value(&r.omega_max_rad_s)?)),
+        ("threshold_rad_s", Part::One(value(&r.threshold_rad_s)?)),
+        ("region_s", Part::One(value(&r.region_s)?)),
+        ("excluded_burst_s", Part::One(value(&r.excluded_burst_s)?)),
+        ("movements_before_postprocessing", Part::One(value(&r.movements_before_postprocessing)?)),
+        ("passes_run", Part::One(value(&r.passes_run)?)),
+        ("corrections", Part::Corrections(&r.corrections)),
+        ("movements", Part::Movements(&r.movements)),
+        ("tasks", r.tasks.as_deref().map_or(Part::One(serde_json::Value::Null), Part::Tasks)),
+        ("event_reference", Part::One(value(&r.event_reference)?)),
+        ("incomplete_tasks", Part::One(value(&r.incomplete_tasks)?)),
+        ("corrected_tasks", Part::One(value(&r.corrected_tasks)?)),
+        ("time_gaps", Part::Gaps(gaps)),
+    ];
+    parts.sort_by(|a, b| a.0.cmp(b.0));
+    w.write_all(b"{")?;
+    for (k, (key, part)) in parts.iter().enumerate() {
+        w.write_all(if k == 0 { b"\n  " } else { b",\n  " })?;
+        write_pretty(w, &value(key)?, 2)?;
+        w.write_all(b": ")?;
+        match part {
+            Part::One(v) => write_pretty(w, v, 2)?,
+            Part::Movements(x) => write_array(w, x)?,
+            Part::Corrections(x) => write_array(w, x)?,
+            Part::Tasks(x) => write_array(w, x)?,
+            Part::Gaps(x) => write_array(w, x)?,
+        }
+    }
+    w.write_all(b"\n}\n")
 }
 
 /// A step in `t` longer than [`GAP_FACTOR`] times the median step (dropped packets): the
@@ -678,6 +759,19 @@ mod spill_tests {
             assert_eq!(got.labels(), want.labels());
             // Spilled once only.
             assert!(rec.segment(&p).is_err());
+            // The report written a row at a time is the one of the whole `Value`.
+            let r = report(&rec, &got, &p).unwrap();
+            for gaps in [
+                vec![],
+                vec![TimeGap { line: 7, t_before_s: 0.5, t_after_s: 1.5, dt_s: 1.0, median_step_s: 0.01 }],
+            ] {
+                let mut v = serde_json::to_value(&r).unwrap();
+                v.as_object_mut().unwrap().insert("time_gaps".into(), serde_json::to_value(&gaps).unwrap());
+                let want = serde_json::to_string_pretty(&v).unwrap() + "\n";
+                let mut out = Vec::new();
+                write_report(&mut out, &r, &gaps).unwrap();
+                assert_eq!(String::from_utf8(out).unwrap(), want);
+            }
         }
         std::fs::remove_file(&path).unwrap();
     }
