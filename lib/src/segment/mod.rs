@@ -6,7 +6,10 @@
 //! - [`tasks`]: the split of a recording into K drinking tasks (thesis §3.3.2);
 //! - [`events`]: the event correction to four phases per task (thesis §3.3.1);
 //! - [`tool`]: the stream filter and its report; [`validate`]: comparison against the
-//!   simulator's truth.
+//!   simulator's truth;
+//! - [`spill`]: per-sample series on disk and the [`spill::Series`] trait the segmentation
+//!   reads Ω and `t` through; [`zerophase`]: SciPy's `sosfiltfilt` in bounded memory (both
+//!   for the bounded-memory tool, issue 10).
 
 pub mod dynamos;
 pub mod events;

@@ -2,16 +2,26 @@
 //! as [`crate::filter::Lowpass::filtfilt`], bit for bit) on a signal of any length, with the
 //! forward pass streamed and spilled to disk.
 //!
-//! ```ignore
+//! ```
+//! use imutraj::filter::Lowpass;
+//! use imutraj::segment::spill::Series;
 //! use imutraj::segment::zerophase::ZeroPhase;
-//! let lp = Lowpass::butter(4, 1.5, fs_hz)?;
+//! # fn main() -> imutraj::error::Result<()> {
+//! let lp = Lowpass::butter(4, 1.5, 115.0)?;
 //! let mut zp = ZeroPhase::new(&lp)?;
-//! for x in samples { zp.push(x)?; }      // one sample at a time, any number
-//! let y = zp.finish()?;                   // a `Spill`: y.len(), y.get(i), y.iter()
-//! for v in y.iter()? { let v = v?; … }    // the filtered samples in forward order
+//! for i in 0..1000 {
+//!     zp.push((i as f64 * 0.05).sin())?; // one sample at a time, any number
+//! }
+//! let y = zp.finish()?; // a `Spill`: y.len(), y.get(i), y.iter()
+//! assert_eq!(y.len(), 1000);
+//! for v in y.iter()? {
+//!     let _v: f64 = v?; // the filtered samples in forward order
+//! }
+//! # Ok(())
+//! # }
 //! ```
 //! The temporary file (8 bytes a sample in `$TMPDIR`) is removed when the returned
-//! [`Spill`] is dropped. Memory: about 100 kB whatever the length (the buffers of the file,
+//! [`Spill`] is dropped. Memory: about 150 kB whatever the length (the buffers of the file,
 //! the first and the last `3·ntaps + 1` samples, the section states).
 //!
 //! What `sosfiltfilt(sos, x)` does (SciPy `signal/_signaltools.py`; `sci-rs`
