@@ -438,7 +438,7 @@ fn nums<const N: usize>(raw: &str) -> Option<[f64; N]> {
             _ => return None,
         };
         rest = end.map_or("", |e| &rest[e + 1..]);
-        let ws = |c: Option<&u8>| c.is_some_and(|c| WS.contains(&char::from(*c)));
+        let ws = |c: Option<&u8>| matches!(c, Some(b' ' | b'\t' | b'\n' | b'\r'));
         let tok =
             if ws(tok.as_bytes().first()) || ws(tok.as_bytes().last()) { tok.trim_matches(WS) } else { tok };
         *x = num(tok)?;
