@@ -28,14 +28,63 @@ pub fn angular_velocity(t: &[f64], q: &[Option<UnitQuaternion<f64>>]) -> Vec<Opt
                 (Some(a), None) => (a, cur),
                 (None, None) => return None,
             };
-            let dt = t[b.0] - t[a.0];
-            if !(dt > 0.0) {
-                return None;
-            }
-            let w = (a.1.inverse() * b.1).scaled_axis() / dt;
-            Some([w[0], w[1], w[2]])
+            rate((t[a.0], a.1), (t[b.0], b.1))
         })
         .collect()
+}
+
+/// The body-frame rate between two timed poses `a` (earlier) and `b`.
+pub fn rate(a: (f64, UnitQuaternion<f64>), b: (f64, UnitQuaternion<f64>)) -> Option<[f64; 3]> {
+    let dt = b.0 - a.0;
+    if !(dt > 0.0) {
+        return None;
+    }
+    let w = (a.1.inverse() * b.1).scaled_axis() / dt;
+    Some([w[0], w[1], w[2]])
+}
+
+/// [`angular_velocity`] over frames given from the last to the first (`push(t, q)` for
+/// frame k, then k − 1, …): each frame's rate comes out one frame later, when its earlier
+/// neighbour is known, with the same pairs and the same arithmetic.
+#[derive(Default)]
+pub struct Reverse {
+    /// Frames k + 1 and k (k waiting for k − 1).
+    next: Option<(f64, Option<UnitQuaternion<f64>>)>,
+    cur: Option<(f64, Option<UnitQuaternion<f64>>)>,
+}
+
+impl Reverse {
+    /// Frame k − 1 arrives: returns frame k's rate (`None` outside: no frame waiting yet).
+    pub fn push(&mut self, t: f64, q: Option<UnitQuaternion<f64>>) -> Option<Option<[f64; 3]>> {
+        let out = self.cur.map(|cur| Self::of(Some((t, q)), cur, self.next));
+        self.next = self.cur;
+        self.cur = Some((t, q));
+        out
+    }
+
+    /// After frame 0: its rate.
+    pub fn finish(&mut self) -> Option<Option<[f64; 3]>> {
+        let out = self.cur.map(|cur| Self::of(None, cur, self.next));
+        self.cur = None;
+        out
+    }
+
+    fn of(
+        prev: Option<(f64, Option<UnitQuaternion<f64>>)>,
+        cur: (f64, Option<UnitQuaternion<f64>>),
+        next: Option<(f64, Option<UnitQuaternion<f64>>)>,
+    ) -> Option<[f64; 3]> {
+        let c = (cur.0, cur.1?);
+        let p = prev.and_then(|(t, q)| q.map(|q| (t, q)));
+        let n = next.and_then(|(t, q)| q.map(|q| (t, q)));
+        let (a, b) = match (p, n) {
+            (Some(a), Some(b)) => (a, b),
+            (None, Some(b)) => (c, b),
+            (Some(a), None) => (a, c),
+            (None, None) => return None,
+        };
+        rate(a, b)
+    }
 }
 
 /// Euclidean norm of a 3-vector.
@@ -92,6 +141,26 @@ mod tests {
         for k in 1..19 {
             assert!((w[k].unwrap()[2] - c * t[k]).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn reverse_order_gives_the_same_bits() {
+        let r = |a: f64| Some(UnitQuaternion::from_scaled_axis(Vector3::new(0.3 * a, -a * a, 0.1)));
+        let t: Vec<f64> = (0..9).map(|i| i as f64 * 0.01).collect();
+        let q = [r(0.0), None, r(0.2), r(0.3), r(0.35), None, None, r(0.7), r(0.8)];
+        let want = angular_velocity(&t, &q);
+        let mut rv = Reverse::default();
+        let mut got = Vec::new();
+        for k in (0..9).rev() {
+            got.extend(rv.push(t[k], q[k]));
+        }
+        got.extend(rv.finish());
+        got.reverse();
+        assert_eq!(got.len(), 9);
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g.map(|v| v.map(f64::to_bits)), w.map(|v| v.map(f64::to_bits)));
+        }
+        assert!(want[0].is_none() && want[1].is_none() && want[2].is_some() && want[8].is_some());
     }
 
     #[test]

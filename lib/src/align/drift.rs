@@ -54,7 +54,26 @@ impl Mapping {
     }
 }
 
-/// The two signals on which the clock is estimated.
+/// Where the estimate reads its two signals: the mocap frames (times on a regular grid,
+/// angular-rate norms) and the IMU gyroscope, by index range, so they may live in memory
+/// ([`Signals`]) or on disk (vicon-align's spills). Only the windows searched are read.
+pub trait ClockData {
+    /// Mocap frame count and frame interval (s).
+    fn mocap_len(&self) -> usize;
+    fn h(&self) -> f64;
+    /// Time of mocap frame `i` (NaN outside).
+    fn mocap_t(&self, i: usize) -> Result<f64>;
+    /// Angular-rate norms of mocap frames `i0..i1` (rad/s), `NaN` where unknown.
+    fn mocap_norm(&self, i0: usize, i1: usize) -> Result<Vec<f64>>;
+    /// IMU sample count and the first and last time (IMU clock).
+    fn imu_len(&self) -> usize;
+    fn imu_span(&self) -> (f64, f64);
+    /// The IMU gyroscope linearly interpolated at sorted IMU-clock times (`NaN` outside the
+    /// recording and inside dropped-packet gaps): [`interp3`] over the whole recording.
+    fn imu_gyr(&self, grid: &[f64]) -> Result<Vec<[f64; 3]>>;
+}
+
+/// The two signals in memory.
 pub struct Signals<'a> {
     /// Mocap frame times (a regular grid) and the frame interval (s).
     pub mocap_t: &'a [f64],
@@ -66,9 +85,30 @@ pub struct Signals<'a> {
     pub imu_t: &'a [f64],
     pub imu_gyr: &'a [[f64; 3]],
     pub imu_gap_after: &'a [bool],
-    /// Applied (zero-phase) to the resampled IMU norm when the markers were filtered, so
-    /// both norms have the same bandwidth.
-    pub lowpass: Option<&'a Lowpass>,
+}
+
+impl ClockData for Signals<'_> {
+    fn mocap_len(&self) -> usize {
+        self.mocap_norm.len().min(self.mocap_t.len())
+    }
+    fn h(&self) -> f64 {
+        self.h
+    }
+    fn mocap_t(&self, i: usize) -> Result<f64> {
+        Ok(self.mocap_t.get(i).copied().unwrap_or(f64::NAN))
+    }
+    fn mocap_norm(&self, i0: usize, i1: usize) -> Result<Vec<f64>> {
+        Ok(self.mocap_norm.get(i0..i1).unwrap_or(&[]).to_vec())
+    }
+    fn imu_len(&self) -> usize {
+        self.imu_t.len()
+    }
+    fn imu_span(&self) -> (f64, f64) {
+        (self.imu_t.first().copied().unwrap_or(f64::NAN), self.imu_t.last().copied().unwrap_or(f64::NAN))
+    }
+    fn imu_gyr(&self, grid: &[f64]) -> Result<Vec<[f64; 3]>> {
+        Ok(interp3(self.imu_t, self.imu_gyr, self.imu_gap_after, grid.iter().copied()))
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -120,23 +160,32 @@ struct Found {
     at_edge: bool,
 }
 
-impl Signals<'_> {
+/// The estimate's view of its data: [`ClockData`] plus the filter of the IMU norm.
+struct Sig<'a> {
+    d: &'a dyn ClockData,
+    h: f64,
+    /// Applied (zero-phase) to the resampled IMU norm when the markers were filtered, so
+    /// both norms have the same bandwidth.
+    lowpass: Option<&'a Lowpass>,
+}
+
+impl Sig<'_> {
     fn n(&self) -> usize {
-        self.mocap_norm.len().min(self.mocap_t.len())
+        self.d.mocap_len()
     }
-    fn t(&self, i: usize) -> f64 {
-        self.mocap_t.get(i).copied().unwrap_or(f64::NAN)
+    fn t(&self, i: usize) -> Result<f64> {
+        self.d.mocap_t(i)
     }
-    fn index(&self, t: f64) -> usize {
-        let t0 = self.t(0);
-        (((t - t0) / self.h).round().max(0.0) as usize).min(self.n().saturating_sub(1))
+    fn index(&self, t: f64) -> Result<usize> {
+        let t0 = self.t(0)?;
+        Ok((((t - t0) / self.h).round().max(0.0) as usize).min(self.n().saturating_sub(1)))
     }
 
     /// Residual offset δ in `[lo, hi]` that best aligns mocap frames `i0..i1` with the IMU
     /// mapped through `m` (`t_mocap = m(t_imu) + δ`).
     fn search(&self, m: Mapping, i0: usize, i1: usize, lo: f64, hi: f64) -> Result<Found> {
         let h = self.h;
-        let a = &self.mocap_norm[i0..i1];
+        let a = self.d.mocap_norm(i0, i1)?;
         let nw = a.len();
         let span = ((hi - lo) / h).floor();
         if !(span >= 0.0 && span < MAX_SHIFTS as f64) {
@@ -146,19 +195,17 @@ impl Signals<'_> {
         }
         let k = span as usize + 1;
         let d_hi = lo + (k - 1) as f64 * h;
-        let base = self.t(i0) - d_hi;
-        let grid = (0..nw + k - 1).map(|j| m.to_imu(base + j as f64 * h));
-        let mut g: Vec<f64> = interp3(self.imu_t, self.imu_gyr, self.imu_gap_after, grid)
-            .into_iter()
-            .map(super::angvel::norm3)
-            .collect();
+        let base = self.t(i0)? - d_hi;
+        let grid: Vec<f64> = (0..nw + k - 1).map(|j| m.to_imu(base + j as f64 * h)).collect();
+        let mut g: Vec<f64> = self.d.imu_gyr(&grid)?.into_iter().map(super::angvel::norm3).collect();
+        drop(grid);
         if let Some(lp) = self.lowpass {
             filter_runs(&mut g, lp);
         }
         let valid = a.iter().filter(|v| v.is_finite()).count();
         let min_overlap = (valid / 2).max((2.0 / h).round() as usize);
         // r_s pairs a_n with g_{n+s}; offset index k' = k − 1 − s.
-        let rs = masked_ncc(a, &g, k, min_overlap);
+        let rs = masked_ncc(&a, &g, k, min_overlap);
         let r: Vec<f64> = rs.into_iter().rev().collect();
         let min_sep = ((0.1 / h).round() as usize).max(2);
         let Some(Peak { pos, index, r: best, second }) = find_peak(&r, min_sep) else {
@@ -166,8 +213,8 @@ impl Signals<'_> {
                 "no overlap of at least {:.1} s with moving data between the IMU and mocap {:.2}–{:.2} s \
                  for delays {lo:.3}–{hi:.3} s (is --max-lag large enough? do both recordings move?)",
                 min_overlap as f64 * h,
-                self.t(i0),
-                self.t(i1 - 1)
+                self.t(i0)?,
+                self.t(i1 - 1)?
             )));
         };
         Ok(Found {
@@ -178,10 +225,10 @@ impl Signals<'_> {
         })
     }
 
-    fn window(&self, from: f64, to: f64) -> (usize, usize) {
-        let i0 = self.index(from);
-        let i1 = (self.index(to) + 1).max(i0 + 1).min(self.n());
-        (i0, i1)
+    fn window(&self, from: f64, to: f64) -> Result<(usize, usize)> {
+        let i0 = self.index(from)?;
+        let i1 = (self.index(to)? + 1).max(i0 + 1).min(self.n());
+        Ok((i0, i1))
     }
 }
 
@@ -222,34 +269,35 @@ fn check(f: &Found, st: &Settings, what: &str) -> Result<()> {
 }
 
 /// Estimate the clock mapping.
-pub fn estimate(sig: &Signals, st: &Settings) -> Result<ClockFit> {
+pub fn estimate(data: &dyn ClockData, lowpass: Option<&Lowpass>, st: &Settings) -> Result<ClockFit> {
+    let sig = Sig { d: data, h: data.h(), lowpass };
     let n = sig.n();
-    let (Some(&ti0), Some(&ti1)) = (sig.imu_t.first(), sig.imu_t.last()) else {
+    if data.imu_len() == 0 {
         return Err(Error::data("the IMU stream has no samples"));
-    };
-    if n < 3 || sig.imu_t.len() < 3 {
+    }
+    let (ti0, ti1) = data.imu_span();
+    if n < 3 || data.imu_len() < 3 {
         return Err(Error::data("too few samples to align (at least 3 mocap frames and 3 IMU samples)"));
     }
-    let (t0, tl) = (sig.t(0), sig.t(n - 1));
+    let (t0, tl) = (sig.t(0)?, sig.t(n - 1)?);
     let w = st.window_s.min(tl - t0);
     // 1. wide search on the first window.
-    let (i0, i1) = sig.window(t0, t0 + w);
-    let lo = (sig.t(i0) - ti1).max(-st.max_lag_s);
-    let hi = (sig.t(i1 - 1) - ti0).min(st.max_lag_s);
+    let (i0, i1) = sig.window(t0, t0 + w)?;
+    let (ta, tb) = (sig.t(i0)?, sig.t(i1 - 1)?);
+    let lo = (ta - ti1).max(-st.max_lag_s);
+    let hi = (tb - ti0).min(st.max_lag_s);
     if !(hi > lo) {
         return Err(Error::data(format!(
-            "the IMU ({ti0:.3}–{ti1:.3} s) cannot overlap mocap {:.3}–{:.3} s with a delay within ±{} s (--max-lag)",
-            sig.t(i0),
-            sig.t(i1 - 1),
+            "the IMU ({ti0:.3}–{ti1:.3} s) cannot overlap mocap {ta:.3}–{tb:.3} s with a delay within ±{} s (--max-lag)",
             st.max_lag_s
         )));
     }
-    let what = format!("mocap {:.2}–{:.2} s", sig.t(i0), sig.t(i1 - 1));
+    let what = format!("mocap {ta:.2}–{tb:.2} s");
     let f = sig.search(Mapping::default(), i0, i1, lo, hi)?;
     check(&f, st, &what)?;
     let wide = WideSearch {
-        start_s: sig.t(i0),
-        end_s: sig.t(i1 - 1),
+        start_s: ta,
+        end_s: tb,
         offset_s: f.delta,
         peak_correlation: f.r,
         second_peak_correlation: f.second.map(|s| s.1),
@@ -271,15 +319,16 @@ pub fn estimate(sig: &Signals, st: &Settings) -> Result<ClockFit> {
     let drift = st.drift && span >= MIN_DRIFT_SPAN_S;
     let wl = if drift { st.window_s.min(span / 2.0) } else { st.window_s.min(span) };
     let wins: Vec<(usize, usize)> = if drift {
-        vec![sig.window(oa, oa + wl), sig.window(ob - wl, ob)]
+        vec![sig.window(oa, oa + wl)?, sig.window(ob - wl, ob)?]
     } else {
-        vec![sig.window(oa, oa + wl)]
+        vec![sig.window(oa, oa + wl)?]
     };
     let mut fits = Vec::new();
     for (stage, reach) in [(0, 0.25 + 2e-3 * span), (1, 0.05 + 5.0 * sig.h)] {
         let mut res = Vec::new();
         for &(a, b) in &wins {
-            let what = format!("mocap {:.2}–{:.2} s", sig.t(a), sig.t(b - 1));
+            let (ta, tb) = (sig.t(a)?, sig.t(b - 1)?);
+            let what = format!("mocap {ta:.2}–{tb:.2} s");
             let r = if stage == 0 && res.is_empty() { 0.25 } else { reach };
             let f = sig.search(m, a, b, -r, r)?;
             check(&f, st, &what)?;
@@ -289,8 +338,8 @@ pub fn estimate(sig: &Signals, st: &Settings) -> Result<ClockFit> {
                      (the clock drifts more than 2000 ppm, or the motion differs between the windows)"
                 )));
             }
-            let c = 0.5 * (sig.t(a) + sig.t(b - 1));
-            res.push((c, f.delta, f.r, a, b));
+            let c = 0.5 * (ta + tb);
+            res.push((c, f.delta, f.r, ta, tb));
         }
         let (a, b) = match res.as_slice() {
             [(c1, d1, ..), (c2, d2, ..)] => {
@@ -305,9 +354,9 @@ pub fn estimate(sig: &Signals, st: &Settings) -> Result<ClockFit> {
     }
     let windows = fits
         .iter()
-        .map(|&(c, _, r, a, b)| WindowFit {
-            start_s: sig.t(a),
-            end_s: sig.t(b - 1),
+        .map(|&(c, _, r, ta, tb)| WindowFit {
+            start_s: ta,
+            end_s: tb,
             offset_s: c - m.to_imu(c),
             peak_correlation: r,
         })

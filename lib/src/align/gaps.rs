@@ -1,6 +1,8 @@
 //! Gaps: marker occlusions (filled when short, left null when long) and gaps in the IMU
 //! clock (dropped packets).
 
+use std::collections::VecDeque;
+
 /// What [`fill_marker_gaps`] did to one marker trajectory.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct FillStats {
@@ -19,61 +21,153 @@ pub struct FillStats {
 /// from the one-sided differences just outside it (`x[a] - x[a-1]`, `x[b+1] - x[b]`);
 /// where that neighbour is missing too, the tangent is the chord slope, so a gap with a
 /// lone valid sample on each side is filled linearly. Longer gaps and gaps touching either
-/// end of the recording stay `None`: nothing is invented.
+/// end of the recording stay `None`: nothing is invented. (The whole series through
+/// [`GapFiller`].)
 pub fn fill_marker_gaps(x: &mut [Option<[f64; 3]>], max_gap: usize) -> FillStats {
-    let mut st = FillStats::default();
-    let n = x.len();
-    let mut i = 0;
-    while i < n {
-        if x[i].is_some() {
-            i += 1;
-            continue;
+    let mut f = GapFiller::new(max_gap);
+    let mut k = 0;
+    for i in 0..x.len() {
+        f.push(x[i]);
+        while let Some(v) = f.pop() {
+            x[k] = v;
+            k += 1;
         }
-        let start = i;
-        while i < n && x[i].is_none() {
-            i += 1;
+    }
+    f.finish();
+    while let Some(v) = f.pop() {
+        x[k] = v;
+        k += 1;
+    }
+    f.stats
+}
+
+/// A gap waiting for the frame after its closing frame `b` (the tangent there).
+struct Pending {
+    len: usize,
+    pa_prev: Option<[f64; 3]>,
+    pa: [f64; 3],
+    pb: [f64; 3],
+}
+
+/// [`fill_marker_gaps`] over a stream of frames in bounded memory: frames go in with
+/// [`GapFiller::push`] and come out, in order, filled, from [`GapFiller::pop`] (at most
+/// `max_gap + 2` frames later); [`GapFiller::finish`] after the last frame. Gaps are
+/// processed from the first to the last, as the in-place loop did: the tangent before a gap
+/// uses the frame before `a` as already filled, the one after it the frame after `b` as read.
+pub struct GapFiller {
+    max_gap: usize,
+    pub stats: FillStats,
+    /// The last two frames given out (`x[k−2]`, `x[k−1]`).
+    last: [Option<[f64; 3]>; 2],
+    /// Missing frames since the last valid one (held while they may still be filled).
+    gap: usize,
+    seen_valid: bool,
+    pending: Option<Pending>,
+    out: VecDeque<Option<[f64; 3]>>,
+}
+
+impl GapFiller {
+    pub fn new(max_gap: usize) -> GapFiller {
+        GapFiller {
+            max_gap,
+            stats: FillStats::default(),
+            last: [None, None],
+            gap: 0,
+            seen_valid: false,
+            pending: None,
+            out: VecDeque::with_capacity(max_gap.min(1 << 16) + 4),
         }
-        let len = i - start;
-        // Bounded on both sides?
-        let (Some(a), true) = (start.checked_sub(1), i < n) else {
-            st.gaps_left += 1;
-            st.frames_left += len;
-            continue;
-        };
-        if len > max_gap {
-            st.gaps_left += 1;
-            st.frames_left += len;
-            continue;
-        }
-        let b = i;
-        let (Some(pa), Some(pb)) = (x[a], x[b]) else { continue };
-        let span = (b - a) as f64;
+    }
+
+    fn emit(&mut self, v: Option<[f64; 3]>) {
+        self.out.push_back(v);
+        self.last = [self.last[1], v];
+    }
+
+    /// Hold back: frames of the current gap are not given out while it may be filled.
+    fn holding(&self) -> bool {
+        self.seen_valid && self.gap <= self.max_gap
+    }
+
+    /// Fill the pending gap now that the frame after `b` is known.
+    fn resolve(&mut self, next: Option<[f64; 3]>) {
+        let Some(p) = self.pending.take() else { return };
+        let (pa, pb) = (p.pa, p.pb);
+        let span = (p.len + 1) as f64;
         let chord = [(pb[0] - pa[0]) / span, (pb[1] - pa[1]) / span, (pb[2] - pa[2]) / span];
-        let ma = match a.checked_sub(1).and_then(|k| x[k]) {
-            Some(p) => [pa[0] - p[0], pa[1] - p[1], pa[2] - p[2]],
+        let ma = match p.pa_prev {
+            Some(q) => [pa[0] - q[0], pa[1] - q[1], pa[2] - q[2]],
             None => chord,
         };
-        let mb = match x.get(b + 1).copied().flatten() {
-            Some(p) => [p[0] - pb[0], p[1] - pb[1], p[2] - pb[2]],
+        let mb = match next {
+            Some(q) => [q[0] - pb[0], q[1] - pb[1], q[2] - pb[2]],
             None => chord,
         };
-        for (k, slot) in x.iter_mut().enumerate().take(b).skip(a + 1) {
-            let u = (k - a) as f64 / span;
+        for k in 1..=p.len {
+            let u = k as f64 / span;
             let (u2, u3) = (u * u, u * u * u);
             let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
             let h10 = u3 - 2.0 * u2 + u;
             let h01 = -2.0 * u3 + 3.0 * u2;
             let h11 = u3 - u2;
-            let mut p = [0.0; 3];
+            let mut v = [0.0; 3];
             for c in 0..3 {
-                p[c] = h00 * pa[c] + h10 * span * ma[c] + h01 * pb[c] + h11 * span * mb[c];
+                v[c] = h00 * pa[c] + h10 * span * ma[c] + h01 * pb[c] + h11 * span * mb[c];
             }
-            *slot = Some(p);
+            self.emit(Some(v));
         }
-        st.gaps_filled += 1;
-        st.frames_filled += len;
+        self.emit(Some(pb));
+        self.stats.gaps_filled += 1;
+        self.stats.frames_filled += p.len;
     }
-    st
+
+    pub fn push(&mut self, v: Option<[f64; 3]>) {
+        self.resolve(v);
+        match v {
+            None => {
+                let held = self.holding();
+                self.gap += 1;
+                if !self.holding() {
+                    // Cannot be filled (too long, or before the first valid frame).
+                    let n = if held { self.gap } else { 1 };
+                    (0..n).for_each(|_| self.emit(None));
+                }
+            }
+            Some(x) => {
+                if self.gap > 0 {
+                    if self.holding() {
+                        let pa = self.last[1].unwrap_or(x);
+                        self.pending = Some(Pending { len: self.gap, pa_prev: self.last[0], pa, pb: x });
+                        self.gap = 0;
+                        return;
+                    }
+                    self.stats.gaps_left += 1;
+                    self.stats.frames_left += self.gap;
+                    self.gap = 0;
+                }
+                self.seen_valid = true;
+                self.emit(Some(x));
+            }
+        }
+    }
+
+    /// After the last frame: the pending gap filled, a trailing gap left null.
+    pub fn finish(&mut self) {
+        self.resolve(None);
+        if self.gap > 0 {
+            if self.holding() {
+                (0..self.gap).for_each(|_| self.emit(None));
+            }
+            self.stats.gaps_left += 1;
+            self.stats.frames_left += self.gap;
+            self.gap = 0;
+        }
+    }
+
+    /// The next frame given out, in order.
+    pub fn pop(&mut self) -> Option<Option<[f64; 3]>> {
+        self.out.pop_front()
+    }
 }
 
 /// Median of positive sample intervals (`None` with fewer than two samples).

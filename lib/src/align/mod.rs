@@ -22,21 +22,24 @@ pub mod angvel;
 pub mod cluster;
 pub mod drift;
 pub mod gaps;
+pub mod mocap;
 pub mod resample;
+pub mod spill;
 pub mod xcorr;
+pub mod zerophase;
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
-use nalgebra::UnitQuaternion;
 use serde::Serialize;
 
 use crate::cli;
 use crate::error::{Error, Result};
-use crate::filter::Lowpass;
 use crate::schema;
 use crate::stream::{Reader, Record, Writer};
+use mocap::Mocap;
+use spill::{MedianDt, Spill, SpillWriter};
 
 /// Settings of one run (the flags of `vicon-align`).
 #[derive(Debug, Clone)]
@@ -169,20 +172,7 @@ pub struct FilterReport {
     pub effective_order: usize,
 }
 
-/// The mocap reference on its (regular) frame grid.
-struct Mocap {
-    t: Vec<f64>,
-    h: f64,
-    pos: Vec<Option<[f64; 3]>>,
-    q: Vec<Option<UnitQuaternion<f64>>>,
-    gyr: Vec<Option<[f64; 3]>>,
-    source: &'static str,
-    markers: Option<MarkerReport>,
-    filter: Option<FilterReport>,
-    lowpass: Option<Lowpass>,
-}
-
-fn marker_names(opts: &Options) -> Vec<String> {
+pub(crate) fn marker_names(opts: &Options) -> Vec<String> {
     let mut names: Vec<String> = opts.cluster.to_vec();
     if let Some(o) = opts.origin.as_ref().filter(|o| !names.contains(o)) {
         names.push(o.clone());
@@ -190,167 +180,12 @@ fn marker_names(opts: &Options) -> Vec<String> {
     names
 }
 
-fn read_mocap(opts: &Options) -> Result<Mocap> {
-    let mut rd = cli::reader(Some(&opts.mocap))?;
-    let name = rd.name().to_owned();
-    let names = marker_names(opts);
-    let mut t = Vec::new();
-    let mut rigid: Option<bool> = None;
-    let mut series: Vec<Vec<Option<[f64; 3]>>> = vec![Vec::new(); names.len()];
-    let mut seen = vec![false; names.len()];
-    let mut pos = Vec::new();
-    let mut q = Vec::new();
-    let mut lines = cli::LineMap::default();
-    while let Some(rec) = rd.next_record()? {
-        let line = rec.line_no;
-        let is_rigid = match rigid {
-            Some(r) => r,
-            None => {
-                let r = if rec.has(schema::REF_Q) {
-                    true
-                } else if rec.has(schema::MARKERS) {
-                    false
-                } else {
-                    return Err(
-                        rd.err("a mocap frame needs `markers` (cluster markers) or a rigid-body `ref_q`")
-                    );
-                };
-                rigid = Some(r);
-                // Room for the whole file at once (no copies while the arrays grow): its
-                // size over the first line's. Untouched capacity costs no resident memory.
-                let n = frames_estimate(&opts.mocap, rec.to_json_line().len());
-                t.reserve(n);
-                if r {
-                    q.reserve(n);
-                    pos.reserve(n);
-                } else {
-                    series.iter_mut().for_each(|s| s.reserve(n));
-                }
-                r
-            }
-        };
-        t.push(rec.f64(schema::T).map_err(|m| rd.err(m))?);
-        lines.push(t.len() - 1, line);
-        if is_rigid {
-            if !rec.has(schema::REF_Q) {
-                return Err(rd.err("missing field `ref_q` (the first frame has a rigid-body pose)"));
-            }
-            let qq = rec.quat_opt(schema::REF_Q).map_err(|m| rd.err(m))?;
-            let qq = match qq {
-                Some(a) => {
-                    let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3]).sqrt();
-                    if !(n > 0.5 && n < 1.5) {
-                        return Err(rd.err(format!("`ref_q` has norm {n}, not a unit quaternion")));
-                    }
-                    Some(crate::rot::quat(a))
-                }
-                None => None,
-            };
-            q.push(qq);
-            pos.push(rec.vec3_opt(schema::REF_POS).map_err(|m| rd.err(m))?);
-        } else {
-            let raw = rec.raw(schema::MARKERS).unwrap_or("null");
-            let mk = parse_markers(raw, &names).map_err(|m| {
-                rd.err(format!("field `markers` must map names to [x,y,z] in metres or null ({m})"))
-            })?;
-            for (k, (present, v)) in mk.into_iter().enumerate() {
-                seen[k] |= present;
-                series[k].push(v);
-            }
-        }
-    }
-    if t.len() < 3 {
-        return Err(Error::data_in(name, format!("{} mocap frames: at least 3 are needed", t.len())));
-    }
-    let h = gaps::median_dt(&t).unwrap_or(0.0);
-    for (k, w) in t.windows(2).enumerate() {
-        let dt = w[1] - w[0];
-        if (dt - h).abs() > 0.01 * h {
-            return Err(Error::data_at(
-                name,
-                lines.line_of(k + 1),
-                format!(
-                    "mocap frame interval {dt} s differs from the median {h} s by more than 1 % \
-                     (vicon-align needs a regular frame grid; dropped frames must be null, not missing)"
-                ),
-            ));
-        }
-    }
-    let fs = 1.0 / h;
-    if rigid == Some(true) {
-        let gyr = angvel::angular_velocity(&t, &q);
-        return Ok(Mocap {
-            t,
-            h,
-            pos,
-            q,
-            gyr,
-            source: "rigid_body",
-            markers: None,
-            filter: None,
-            lowpass: None,
-        });
-    }
-    for (k, nm) in names.iter().enumerate() {
-        if !seen[k] {
-            return Err(Error::data_in(
-                name,
-                format!("marker `{nm}` is in no frame (set the cluster markers with --cluster O,X,Y)"),
-            ));
-        }
-    }
-    let lowpass =
-        if opts.cutoff_hz > 0.0 { Some(Lowpass::butter(opts.order, opts.cutoff_hz, fs)?) } else { None };
-    let max_gap = (opts.max_gap_s * fs + 1e-9).floor().max(0.0) as usize;
-    let mut rep = MarkerReport { max_gap_frames: max_gap, ..Default::default() };
-    for (k, nm) in names.iter().enumerate() {
-        let st = gaps::fill_marker_gaps(&mut series[k], max_gap);
-        rep.gaps.insert(nm.clone(), st);
-        if let Some(lp) = &lowpass {
-            rep.frames_too_short += filter_marker(&mut series[k], lp);
-        }
-    }
-    let n = t.len();
-    let mut q = Vec::with_capacity(n);
-    for ((o, x), y) in series[0].iter().zip(&series[1]).zip(&series[2]).take(n) {
-        q.push(match (o, x, y) {
-            (Some(o), Some(x), Some(y)) => cluster::quat(*o, *x, *y),
-            _ => None,
-        });
-    }
-    if q.iter().all(|v| v.is_none()) {
-        return Err(Error::data_in(
-            name,
-            format!("no frame has all three cluster markers {} visible", names[..3].join(", ")),
-        ));
-    }
-    let oi = opts.origin.as_ref().and_then(|o| names.iter().position(|n| n == o)).unwrap_or(0);
-    let pos = std::mem::take(&mut series[oi]);
-    drop(series);
-    let gyr = angvel::angular_velocity(&t, &q);
-    let filter = lowpass.as_ref().map(|lp| FilterReport {
-        kind: "butterworth low-pass, zero-phase (sosfiltfilt)",
-        order: lp.order(),
-        cutoff_hz: lp.cutoff_hz(),
-        effective_order: 2 * lp.order(),
-    });
-    Ok(Mocap { t, h, pos, q, gyr, source: "markers", markers: Some(rep), filter, lowpass })
-}
-
-/// Records a file of lines about `line_len` bytes long probably holds (a quarter more, for
-/// shorter lines; at most 2²⁶).
-fn frames_estimate(path: &Path, line_len: usize) -> usize {
-    let size = std::fs::metadata(path).map_or(0, |m| m.len());
-    let n = size / (line_len as u64 + 1).max(16);
-    (n + n / 4 + 16).min(1 << 26) as usize
-}
-
 /// Whether a marker's key was present in a frame, and its position (null = occluded).
 type MarkerSeen = (bool, Option<[f64; 3]>);
 
 /// The wanted markers of one `markers` object: (present, position) per name, in the order
 /// of `names`; other markers are skipped unparsed.
-fn parse_markers(raw: &str, names: &[String]) -> std::result::Result<Vec<MarkerSeen>, String> {
+pub(crate) fn parse_markers(raw: &str, names: &[String]) -> std::result::Result<Vec<MarkerSeen>, String> {
     // Fast path: the object through the record scanner, each wanted marker `null` or three
     // finite numbers; anything else (and every error) goes through serde_json below.
     if raw == "null" {
@@ -425,39 +260,10 @@ fn parse_markers_serde(raw: &str, names: &[String]) -> std::result::Result<Vec<M
     Ok(v)
 }
 
-/// Filter each valid run of a marker trajectory; runs too short to filter become null.
-/// Returns the number of frames nulled.
-fn filter_marker(x: &mut [Option<[f64; 3]>], lp: &Lowpass) -> usize {
-    let mut dropped = 0;
-    let mut i = 0;
-    while i < x.len() {
-        if x[i].is_none() {
-            i += 1;
-            continue;
-        }
-        let s = i;
-        while i < x.len() && x[i].is_some() {
-            i += 1;
-        }
-        let run: Vec<[f64; 3]> = x[s..i].iter().map(|v| v.unwrap_or([0.0; 3])).collect();
-        match lp.filtfilt3(&run) {
-            Ok(y) => {
-                for (slot, v) in x[s..i].iter_mut().zip(y) {
-                    *slot = Some(v);
-                }
-            }
-            Err(_) => {
-                dropped += i - s;
-                x[s..i].iter_mut().for_each(|v| *v = None);
-            }
-        }
-    }
-    dropped
-}
-
 /// One IMU record read back in pass 2 with the fields vicon-align interpolates.
 struct ImuRec {
     rec: Record,
+    t: f64,
     acc: Option<[f64; 3]>,
     gyr: [f64; 3],
     mag: Option<[f64; 3]>,
@@ -474,10 +280,14 @@ enum Source {
     Copy(cli::TempFile),
 }
 
-/// IMU pass 1 output: times, gyroscope, input lines and the source of pass 2.
+/// IMU pass 1 output: `[t, gyr]` of every sample on disk, the count and span, the first
+/// digit of the median interval, input lines and the source of pass 2.
 struct Pass1 {
-    t: Vec<f64>,
-    gyr: Vec<[f64; 3]>,
+    g: Spill,
+    n: usize,
+    t_first: f64,
+    t_last: f64,
+    median: MedianDt,
     lines: cli::LineMap,
     source: Source,
 }
@@ -494,22 +304,22 @@ fn read_imu<R: BufRead>(imu: &mut Reader<R>, reread: Option<&Path>) -> Result<Pa
         Source::Copy(f) => f.path().display().to_string(),
         Source::File(p) => p.display().to_string(),
     };
-    let mut t = Vec::new();
-    let mut gyr = Vec::new();
+    let mut g = SpillWriter::create("vicon-align-imu", 4)?;
+    let mut median = MedianDt::default();
+    let (mut t_first, mut t_last) = (f64::NAN, f64::NAN);
     let mut lines = cli::LineMap::default();
     let mut buf = Vec::with_capacity(1 << 17);
     while let Some(rec) = imu.next_record()? {
-        if t.is_empty()
-            && let Some(p) = reread
-        {
-            let n = frames_estimate(p, rec.to_json_line().len());
-            t.reserve(n);
-            gyr.reserve(n);
+        let gy = rec.vec3(schema::GYR).map_err(|m| imu.err(m))?;
+        let t = rec.f64(schema::T).map_err(|m| imu.err(m))?;
+        if g.is_empty() {
+            t_first = t;
+        } else {
+            median.push(t - t_last);
         }
-        let g = rec.vec3(schema::GYR).map_err(|m| imu.err(m))?;
-        t.push(rec.f64(schema::T).map_err(|m| imu.err(m))?);
-        gyr.push(g);
-        lines.push(t.len() - 1, rec.line_no);
+        t_last = t;
+        lines.push(g.len(), rec.line_no);
+        g.push(&[t, gy[0], gy[1], gy[2]])?;
         if let Some(w) = &mut copy {
             rec.write_to(&mut buf);
             if buf.len() >= 1 << 16 {
@@ -522,7 +332,71 @@ fn read_imu<R: BufRead>(imu: &mut Reader<R>, reread: Option<&Path>) -> Result<Pa
         w.write_all(&buf).map_err(|e| Error::io(copy_name.clone(), &e))?;
         w.flush().map_err(|e| Error::io(copy_name.clone(), &e))?;
     }
-    Ok(Pass1 { t, gyr, lines, source })
+    let n = g.len();
+    Ok(Pass1 { g: g.finish()?, n, t_first, t_last, median, lines, source })
+}
+
+/// The clock search's view of the spills: mocap frames by index, the IMU by time (a
+/// binary search in `[t, gyr]`, then the samples around the searched range only).
+struct OnDisk<'a> {
+    mocap: &'a Mocap,
+    g: &'a Spill,
+    t_first: f64,
+    t_last: f64,
+    gap_thr: f64,
+}
+
+impl OnDisk<'_> {
+    /// First index `j` with `t[j] > x` (`len` when none).
+    fn upper_bound(&self, x: f64) -> Result<usize> {
+        let (mut lo, mut hi) = (0usize, self.g.len());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if self.g.value(mid, 0)? <= x {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok(lo)
+    }
+}
+
+impl drift::ClockData for OnDisk<'_> {
+    fn mocap_len(&self) -> usize {
+        self.mocap.n
+    }
+    fn h(&self) -> f64 {
+        self.mocap.h
+    }
+    fn mocap_t(&self, i: usize) -> Result<f64> {
+        self.mocap.t.value(i, 0)
+    }
+    fn mocap_norm(&self, i0: usize, i1: usize) -> Result<Vec<f64>> {
+        Ok(self.mocap.frames(i0, i1)?.iter().map(|f| f.gyr.map(angvel::norm3).unwrap_or(f64::NAN)).collect())
+    }
+    fn imu_len(&self) -> usize {
+        self.g.len()
+    }
+    fn imu_span(&self) -> (f64, f64) {
+        (self.t_first, self.t_last)
+    }
+    fn imu_gyr(&self, grid: &[f64]) -> Result<Vec<[f64; 3]>> {
+        let n = self.g.len();
+        let (Some(&g0), Some(&g1)) = (grid.first(), grid.last()) else { return Ok(Vec::new()) };
+        if n < 2 {
+            return Ok(vec![[f64::NAN; 3]; grid.len()]);
+        }
+        // Samples s..=e with t[s] ≤ g0 (or s = 0) and t[e] > g1 (or e = n − 1): inside, the
+        // bracketing pair of every query is the one the whole recording gives.
+        let s = self.upper_bound(g0)?.saturating_sub(1);
+        let e = self.upper_bound(g1)?.min(n - 1).max(s + 1);
+        let raw = self.g.read_range(s, e + 1)?;
+        let t: Vec<f64> = raw.chunks_exact(4).map(|r| r[0]).collect();
+        let gy: Vec<[f64; 3]> = raw.chunks_exact(4).map(|r| [r[1], r[2], r[3]]).collect();
+        let gap: Vec<bool> = t.windows(2).map(|w| w[1] - w[0] > self.gap_thr).collect();
+        Ok(resample::interp3(&t, &gy, &gap, grid.iter().copied()))
+    }
 }
 
 /// Run the tool on an IMU stream (`imu_input`, `None` = stdin), writing to stdout.
@@ -577,42 +451,40 @@ pub fn align_with<R: BufRead, W: Write>(
     out: &mut Writer<W>,
 ) -> Result<Report> {
     check_options(opts)?;
-    // The mocap file is read on a second thread while this one reads the IMU (pass 1:
-    // times and gyroscope kept, records copied verbatim to a temporary file unless the
-    // input is a file that can be read again).
+    // The mocap file is read and turned into reference frames on disk on a second thread
+    // while this one reads the IMU (pass 1: times and gyroscope to a spill, records copied
+    // verbatim to a temporary file unless the input is a file that can be read again).
     let (mocap, pass1) = std::thread::scope(|sc| {
-        let h = sc.spawn(|| read_mocap(opts));
+        let h = sc.spawn(|| mocap::read_mocap(opts));
         let p1 = read_imu(&mut imu, reread);
         let m = h.join().unwrap_or_else(|_| Err(Error::data("internal error: the mocap reader panicked")));
         (m, p1)
     });
     let mocap = mocap?;
-    let Pass1 { t, gyr, lines, source } = pass1?;
+    let Pass1 { g, n: n_imu, t_first, t_last, median, lines, source } = pass1?;
     let imu_name = imu.name().to_owned();
     let (src_path, src_name) = match &source {
         Source::File(p) => (p.as_path(), imu_name.clone()),
         Source::Copy(f) => (f.path(), f.path().display().to_string()),
     };
-    if t.len() < 3 {
-        return Err(Error::data_in(imu_name, format!("{} IMU samples: at least 3 are needed", t.len())));
+    if n_imu < 3 {
+        return Err(Error::data_in(imu_name, format!("{n_imu} IMU samples: at least 3 are needed")));
     }
-    let imu_dt = gaps::median_dt(&t).unwrap_or(0.0);
-    let gap_idx = gaps::clock_gaps(&t, imu_dt, opts.gap_factor);
-    let mut gap_after = vec![false; t.len()];
-    for &j in &gap_idx {
-        gap_after[j] = true;
-    }
+    let imu_dt = median
+        .finish(|f| {
+            let mut r = g.forward()?;
+            let mut prev: Option<f64> = None;
+            while let Some(v) = r.next_rec()? {
+                if let Some(p) = prev {
+                    f(v[0] - p);
+                }
+                prev = Some(v[0]);
+            }
+            Ok(())
+        })?
+        .unwrap_or(0.0);
+    let gap_thr = opts.gap_factor * imu_dt;
     // Clock.
-    let norm: Vec<f64> = mocap.gyr.iter().map(|g| g.map(angvel::norm3).unwrap_or(f64::NAN)).collect();
-    let sig = drift::Signals {
-        mocap_t: &mocap.t,
-        h: mocap.h,
-        mocap_norm: &norm,
-        imu_t: &t,
-        imu_gyr: &gyr,
-        imu_gap_after: &gap_after,
-        lowpass: mocap.lowpass.as_ref(),
-    };
     let st = drift::Settings {
         window_s: opts.window_s,
         max_lag_s: opts.max_lag_s,
@@ -620,28 +492,51 @@ pub fn align_with<R: BufRead, W: Write>(
         min_peak: opts.min_peak,
         max_second: opts.max_second,
     };
-    let fit = drift::estimate(&sig, &st).map_err(|e| e.in_input(imu_name.clone()))?;
+    let fit = {
+        let data = OnDisk { mocap: &mocap, g: &g, t_first, t_last, gap_thr };
+        drift::estimate(&data, mocap.lowpass.as_ref(), &st).map_err(|e| e.in_input(imu_name.clone()))?
+    };
     let m = fit.mapping;
-    drop(gyr);
-    // Pass 2: one record per mocap frame the IMU covers.
+    // IMU clock gaps: the count and the first 100.
+    let (mut n_gaps, mut imu_gap_list) = (0usize, Vec::new());
+    {
+        let mut r = g.forward()?;
+        let mut prev: Option<f64> = None;
+        while let Some(v) = r.next_rec()? {
+            if let Some(p) = prev
+                && v[0] - p > gap_thr
+            {
+                n_gaps += 1;
+                if imu_gap_list.len() < 100 {
+                    imu_gap_list.push(ClockGap { t_imu: p, t_mocap: m.to_mocap(p), dt_s: v[0] - p });
+                }
+            }
+            prev = Some(v[0]);
+        }
+    }
+    // Pass 2: one record per mocap frame the IMU covers; the IMU records are read in order
+    // (two at a time), the reference frames from `B`.
     let f = File::open(src_path).map_err(|e| Error::io(src_name.clone(), &e))?;
     let mut src = cli::Lines::new(BufReader::with_capacity(1 << 16, f), src_name);
+    let mut g_fwd = g.forward()?;
     let mut next_idx = 0usize; // index of the next record in the source
-    let mut win: Vec<(usize, ImuRec)> = Vec::with_capacity(2);
+    let mut win: std::collections::VecDeque<ImuRec> = std::collections::VecDeque::with_capacity(3);
     let changed = || Error::data_in(imu_name.clone(), "the input changed while it was being read");
-    let read_next = |src: &mut cli::Lines<BufReader<File>>, idx: &mut usize| -> Result<ImuRec> {
-        let ln = lines.line_of(*idx);
-        let t_pass1 = t.get(*idx).copied();
-        *idx += 1;
+    let mut read_next = |src: &mut cli::Lines<BufReader<File>>| -> Result<ImuRec> {
+        let ln = lines.line_of(next_idx);
+        next_idx += 1;
+        let t_pass1 = g_fwd.next_rec()?.map(|r| r[0]);
         let at = |m: String| Error::data_at(imu_name.clone(), ln, m);
         let Some(line) = src.next_line()? else { return Err(changed()) };
         let text = String::from_utf8(line.to_vec()).map_err(|_| changed())?;
         let rec = Record::parse(text).map_err(|_| changed())?;
         // The same record as in pass 1 (a file rewritten in between is an error).
-        if rec.f64(schema::T).ok().map(f64::to_bits) != t_pass1.map(f64::to_bits) {
+        let t = rec.f64(schema::T).ok();
+        if t.map(f64::to_bits) != t_pass1.map(f64::to_bits) {
             return Err(changed());
         }
         Ok(ImuRec {
+            t: t.unwrap_or(f64::NAN),
             acc: rec.vec3_opt(schema::ACC).map_err(at)?,
             gyr: rec.vec3(schema::GYR).map_err(at)?,
             mag: rec.vec3_opt(schema::MAG).map_err(at)?,
@@ -651,28 +546,34 @@ pub fn align_with<R: BufRead, W: Write>(
     };
     let (mut before, mut after) = (Dropped::default(), Dropped::default());
     let (mut gap_frames, mut sat_frames, mut no_ref) = (0usize, 0usize, 0usize);
-    let mut hint = 0usize;
-    for (i, &tm) in mocap.t.iter().enumerate() {
+    let mut tr = mocap.t.forward()?;
+    let mut br = mocap.b.backward()?;
+    // Index of win[0] (the sample j of the bracketing pair j, j + 1).
+    let mut j = 0usize;
+    while let (Some(tv), Some(bv)) = (tr.next_rec()?, br.next_rec()?) {
+        let tm = tv[0];
+        let fr = mocap::Frame::decode(bv);
         let tau = m.to_imu(tm);
-        let Some((j, wgt)) = resample::locate(&t, tau, &mut hint) else {
-            if tau < t[0] {
+        // `resample::locate` on the whole recording: the last j with t[j] ≤ τ (at most
+        // n − 2), None outside [t_first, t_last].
+        if !(tau >= t_first && tau <= t_last) {
+            if tau < t_first {
                 before.add(tm)
             } else {
                 after.add(tm)
             }
             continue;
-        };
-        while win.first().is_some_and(|(k, _)| *k < j) {
-            win.remove(0);
         }
         while win.len() < 2 {
-            let k = next_idx;
-            let r = read_next(&mut src, &mut next_idx)?;
-            if k >= j {
-                win.push((k, r));
-            }
+            win.push_back(read_next(&mut src)?);
         }
-        let (a, b) = (&win[0].1, &win[1].1);
+        while j + 2 < n_imu && win[1].t <= tau {
+            win.pop_front();
+            j += 1;
+            win.push_back(read_next(&mut src)?);
+        }
+        let (a, b) = (&win[0], &win[1]);
+        let wgt = ((tau - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
         let base = if wgt < 0.5 { a } else { b };
         let mut rec = base.rec.clone();
         rec.set(schema::T, &tm);
@@ -692,23 +593,17 @@ pub fn align_with<R: BufRead, W: Write>(
             sat_frames += s as usize;
             rec.set(schema::SAT, &s);
         }
-        let gap = gap_after[j] && wgt > 0.0 && wgt < 1.0;
+        let gap = b.t - a.t > gap_thr && wgt > 0.0 && wgt < 1.0;
         gap_frames += gap as usize;
         rec.set(schema::GAP, &gap);
-        rec.set(schema::REF_POS, &mocap.pos[i]);
-        let q = mocap.q[i].map(|q| crate::rot::arr(&q));
-        no_ref += q.is_none() as usize;
-        rec.set(schema::REF_Q, &q);
-        rec.set(schema::REF_GYR, &mocap.gyr[i]);
+        rec.set(schema::REF_POS, &fr.pos);
+        no_ref += fr.q.is_none() as usize;
+        rec.set(schema::REF_Q, &fr.q);
+        rec.set(schema::REF_GYR, &fr.gyr);
         out.write(&rec)?;
     }
-    let frames_out = mocap.t.len() - before.frames - after.frames;
+    let frames_out = mocap.n - before.frames - after.frames;
     let peak = fit.windows.iter().map(|w| w.peak_correlation).fold(f64::INFINITY, f64::min);
-    let imu_gap_list = gap_idx
-        .iter()
-        .take(100)
-        .map(|&j| ClockGap { t_imu: t[j], t_mocap: m.to_mocap(t[j]), dt_s: t[j + 1] - t[j] })
-        .collect();
     Ok(Report {
         delay_s: m.delay,
         drift_ppm: m.eps * 1e6,
@@ -721,14 +616,14 @@ pub fn align_with<R: BufRead, W: Write>(
         imu_rate_hz: 1.0 / imu_dt,
         filter: mocap.filter,
         markers: mocap.markers,
-        frames_in: mocap.t.len(),
+        frames_in: mocap.n,
         frames_out,
         dropped_before: before,
         dropped_after: after,
         frames_without_ref: no_ref,
-        imu_records_in: t.len(),
-        imu_gap_threshold_s: opts.gap_factor * imu_dt,
-        imu_gaps: gap_idx.len(),
+        imu_records_in: n_imu,
+        imu_gap_threshold_s: gap_thr,
+        imu_gaps: n_gaps,
         imu_gap_list,
         gap_frames,
         sat_frames,
