@@ -191,6 +191,9 @@ pub(crate) fn parse_markers(raw: &str, names: &[String]) -> std::result::Result<
     if raw == "null" {
         return Ok(vec![(false, None); names.len()]);
     }
+    if let Some(v) = parse_markers_flat(raw, names) {
+        return Ok(v);
+    }
     if raw.starts_with('{')
         && let Ok(obj) = Record::parse(raw.to_owned())
     {
@@ -210,6 +213,216 @@ pub(crate) fn parse_markers(raw: &str, names: &[String]) -> std::result::Result<
         }
     }
     parse_markers_serde(raw, names)
+}
+
+/// The common case in one scan, without building a record: a flat object whose members
+/// are `"name": [n, n, n]` or `"name": null` (keys without escapes, numbers in strict JSON
+/// syntax, each wanted name at most once, other members `null` or a flat array). Anything
+/// else is `None` and goes the general way, so this path never decides an error.
+fn parse_markers_flat(raw: &str, names: &[String]) -> Option<Vec<MarkerSeen>> {
+    let b = raw.as_bytes();
+    let ws = |i: &mut usize| skip_ws(b, i);
+    let mut i = 0;
+    ws(&mut i);
+    if b.get(i) != Some(&b'{') {
+        return None;
+    }
+    i += 1;
+    ws(&mut i);
+    let mut out = vec![(false, None); names.len()];
+    if b.get(i) == Some(&b'}') {
+        i += 1;
+    } else {
+        loop {
+            if b.get(i) != Some(&b'"') {
+                return None;
+            }
+            let ks = i + 1;
+            let ke = ks + b.get(ks..)?.iter().position(|&c| c == b'"' || c == b'\\' || c < 0x20)?;
+            if b.get(ke) != Some(&b'"') {
+                return None;
+            }
+            let key = raw.get(ks..ke)?;
+            i = ke + 1;
+            ws(&mut i);
+            if b.get(i) != Some(&b':') {
+                return None;
+            }
+            i += 1;
+            ws(&mut i);
+            let slot = names.iter().position(|n| n == key);
+            if slot.is_some_and(|k| out[k].0) {
+                return None;
+            }
+            let val = if b.get(i..i + 4) == Some(b"null") {
+                i += 4;
+                None
+            } else if b.get(i) == Some(&b'[') {
+                i += 1;
+                match slot {
+                    Some(_) => Some(three_numbers(b, &mut i)?),
+                    None => {
+                        skip_flat_array(b, &mut i)?;
+                        None
+                    }
+                }
+            } else {
+                return None;
+            };
+            if let Some(k) = slot {
+                out[k] = (true, val);
+            }
+            ws(&mut i);
+            match b.get(i) {
+                Some(b',') => {
+                    i += 1;
+                    ws(&mut i);
+                }
+                Some(b'}') => {
+                    i += 1;
+                    break;
+                }
+                _ => return None,
+            }
+        }
+    }
+    ws(&mut i);
+    (i == b.len()).then_some(out)
+}
+
+fn skip_ws(b: &[u8], i: &mut usize) {
+    while b.get(*i).is_some_and(|c| matches!(c, b' ' | b'\t' | b'\n' | b'\r')) {
+        *i += 1;
+    }
+}
+
+/// After `[`: `n, n, n]` (JSON numbers, finite); `i` ends after the `]`.
+fn three_numbers(b: &[u8], i: &mut usize) -> Option<[f64; 3]> {
+    let mut v = [0.0; 3];
+    for (k, x) in v.iter_mut().enumerate() {
+        skip_ws(b, i);
+        *x = json_number(b, i)?;
+        skip_ws(b, i);
+        let want = if k < 2 { b',' } else { b']' };
+        if b.get(*i) != Some(&want) {
+            return None;
+        }
+        *i += 1;
+    }
+    Some(v)
+}
+
+/// After `[`: a flat array of numbers and `null`/`true`/`false`; `i` ends after the `]`.
+fn skip_flat_array(b: &[u8], i: &mut usize) -> Option<()> {
+    skip_ws(b, i);
+    if b.get(*i) == Some(&b']') {
+        *i += 1;
+        return Some(());
+    }
+    loop {
+        skip_ws(b, i);
+        if let Some(w) =
+            [&b"null"[..], b"true", b"false"].into_iter().find(|w| b.get(*i..*i + w.len()) == Some(*w))
+        {
+            *i += w.len();
+        } else {
+            json_number(b, i)?;
+        }
+        skip_ws(b, i);
+        match b.get(*i) {
+            Some(b',') => *i += 1,
+            Some(b']') => {
+                *i += 1;
+                return Some(());
+            }
+            _ => return None,
+        }
+    }
+}
+
+/// Exact powers of ten as `f64` (10²² is the largest that is exact).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
+    1e19, 1e20, 1e21, 1e22,
+];
+
+/// Advance over a number in JSON syntax, `-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?`,
+/// and return its value (finite, else `None`), correctly rounded like `str::parse::<f64>`:
+/// when the decimal digits form an integer `m ≤ 2⁵³` and the power of ten `|e| ≤ 22`, both
+/// `m` and `10^e` are exact doubles and one IEEE multiplication or division rounds the
+/// exact value once (Clinger's fast path, the first step of Rust's own `dec2flt`); any
+/// other number goes through `str::parse`.
+fn json_number(s: &[u8], i: &mut usize) -> Option<f64> {
+    let start = *i;
+    let mut m: u64 = 0;
+    let mut nd = 0usize; // decimal digits read (only the first 19 accumulate in m)
+    let mut frac = 0i64; // digits after the point accumulated in m
+    let mut digits = |i: &mut usize, is_frac: bool| -> bool {
+        let s0 = *i;
+        while let Some(c) = s.get(*i).filter(|c| c.is_ascii_digit()) {
+            if nd < 19 {
+                m = m * 10 + u64::from(c - b'0');
+                frac += i64::from(is_frac);
+            }
+            nd += 1;
+            *i += 1;
+        }
+        *i > s0
+    };
+    let neg = s.get(*i) == Some(&b'-');
+    if neg {
+        *i += 1;
+    }
+    match s.get(*i) {
+        Some(b'0') => {
+            *i += 1; // a leading 0 adds nothing to m
+        }
+        Some(b'1'..=b'9') => {
+            digits(i, false);
+        }
+        _ => return None,
+    }
+    if s.get(*i) == Some(&b'.') {
+        *i += 1;
+        if !digits(i, true) {
+            return None;
+        }
+    }
+    let mut exp = 0i64;
+    if matches!(s.get(*i), Some(b'e' | b'E')) {
+        *i += 1;
+        let eneg = match s.get(*i) {
+            Some(b'+') => {
+                *i += 1;
+                false
+            }
+            Some(b'-') => {
+                *i += 1;
+                true
+            }
+            _ => false,
+        };
+        let s0 = *i;
+        while let Some(c) = s.get(*i).filter(|c| c.is_ascii_digit()) {
+            exp = (exp * 10 + i64::from(c - b'0')).min(1 << 40);
+            *i += 1;
+        }
+        if *i == s0 {
+            return None;
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    let e10 = exp - frac;
+    let v = if nd <= 19 && m <= 1 << 53 && (-22..=22).contains(&e10) {
+        let x = m as f64;
+        let x = if e10 >= 0 { x * POW10[e10 as usize] } else { x / POW10[(-e10) as usize] };
+        if neg { -x } else { x }
+    } else {
+        std::str::from_utf8(s.get(start..*i)?).ok()?.parse::<f64>().ok()?
+    };
+    v.is_finite().then_some(v)
 }
 
 fn parse_markers_serde(raw: &str, names: &[String]) -> std::result::Result<Vec<MarkerSeen>, String> {
@@ -731,8 +944,106 @@ mod tests {
             "null",
             "[1,2,3]",
             "{}",
+            " { } ",
+            r#"{"O":[01,2,3]}"#,
+            r#"{"O":[1.,2,3]}"#,
+            r#"{"O":[1,2,3],}"#,
+            r#"{"O":[1,2,3] "X":null}"#,
+            r#"{"O":[-0.5e-3,2E+2,0.25e1],"X":null,"Y":[1,2,3]}"#,
+            r#"{"O":[1,2,3,4]}"#,
+            r#"{"O":[1,,3]}"#,
+            r#"{"O":[-,2,3]}"#,
+            r#"{"O":[1e,2,3]}"#,
+            r#"{"O":[.5,2,3]}"#,
+            r#"{"O\u0041":[1,2,3]}"#,
+            r#"{"Z":[[1]],"O":[1,2,3]}"#,
+            r#"{"Z":{"a":1},"O":[1,2,3]}"#,
+            r#"{"Z":[1,"a"],"O":[1,2,3]}"#,
+            r#"{"Z":[],"O":[1,2,3]}"#,
+            r#"{"Z":[1,,2],"O":[1,2,3]}"#,
+            r#"{"Z":[1, null,true ,false],"O":[1,2,3]}"#,
+            r#"{"Z":[ ],"O":[1,2,3]}"#,
+            r#"{"O":null,"O":[1,2,3]}"#,
+            r#"{"O":nul}"#,
+            r#"{"O":[1,2,3]}x"#,
+            r#"{"O":[1,2,3]"#,
+            r#"{"O":[1,2,3"#,
+            "{\"O\":[1,2,3]}\u{00e9}",
         ] {
-            assert_eq!(parse_markers(raw, &names), parse_markers_serde(raw, &names), "{raw}");
+            let serde = parse_markers_serde(raw, &names);
+            assert_eq!(parse_markers(raw, &names), serde, "{raw}");
+            // The one-scan path either agrees with serde or declines.
+            if let Some(v) = parse_markers_flat(raw, &names) {
+                assert_eq!(Ok(v), serde, "flat: {raw}");
+            }
+        }
+        assert!(parse_markers_flat(r#"{"O":[1,2,3],"X":null,"Y":[4,5,6],"A":[7,8,9]}"#, &names).is_some());
+    }
+
+    #[test]
+    fn marker_numbers_have_the_bits_of_str_parse() {
+        let mut cases: Vec<String> = [
+            "0",
+            "-0",
+            "0.0",
+            "-0.0",
+            "1",
+            "-1",
+            "0.1",
+            "0.2635933",
+            "-0.00785",
+            "9007199254740992",
+            "9007199254740993",
+            "9007199254740993.0",
+            "123456789012345678901234",
+            "1e22",
+            "1e23",
+            "1.5e-22",
+            "4.9e-324",
+            "2.2250738585072014e-308",
+            "1.7976931348623157e308",
+            "0.30000000000000004",
+            "123.456e-5",
+            "1E+2",
+            "1e-0",
+            "0.0000000000000000000000001",
+            "12345678901234567890",
+            "1234567890123456789",
+            "0.1234567890123456789012",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let mut seed = 7u64;
+        for _ in 0..20000 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let digits = 1 + (seed >> 60) as usize;
+            let int = (seed >> 8) % 10u64.pow(digits.min(12) as u32);
+            let point = (seed >> 33) % (digits as u64 + 2);
+            let e = ((seed >> 40) % 61) as i64 - 30;
+            let mut t = int.to_string();
+            if point > 0 && (point as usize) < t.len() {
+                t.insert(t.len() - point as usize, '.');
+            }
+            if seed & 1 == 1 {
+                t.push_str(&format!("e{e}"));
+            }
+            if seed & 2 == 2 {
+                t.insert(0, '-');
+            }
+            cases.push(t);
+        }
+        for c in &cases {
+            let mut i = 0;
+            let got = json_number(c.as_bytes(), &mut i);
+            let want = c.parse::<f64>().ok().filter(|x| x.is_finite());
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{c}");
+            assert_eq!(i, c.len(), "{c}");
+        }
+        for bad in ["", "-", "01x", ".5", "1.", "1e", "1e+", "+1", "1e999"] {
+            let mut i = 0;
+            let r = json_number(bad.as_bytes(), &mut i);
+            assert!(r.is_none() || i < bad.len(), "{bad}");
         }
     }
 

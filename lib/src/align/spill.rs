@@ -7,7 +7,7 @@
 //! select on the order-preserving bits of each interval, 16 bits per pass.
 
 use std::fs::File;
-use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 
 use crate::cli::TempFile;
 use crate::error::{Error, Result};
@@ -41,10 +41,13 @@ impl SpillWriter {
         Ok(SpillWriter { tmp, w, width: width.max(1), n: 0, buf: Vec::with_capacity(1 << 16) })
     }
 
-    /// Append one record (`rec.len()` must be the width; shorter is padded with NaN).
+    /// Append one record (its first `width` values; missing ones are NaN).
     pub fn push(&mut self, rec: &[f64]) -> Result<()> {
-        for k in 0..self.width {
-            self.buf.extend_from_slice(&rec.get(k).copied().unwrap_or(f64::NAN).to_le_bytes());
+        for &v in rec.iter().take(self.width) {
+            self.buf.extend_from_slice(&v.to_le_bytes());
+        }
+        for _ in rec.len()..self.width {
+            self.buf.extend_from_slice(&f64::NAN.to_le_bytes());
         }
         self.n += 1;
         if self.buf.len() >= 1 << 16 {
@@ -120,14 +123,7 @@ impl Spill {
 
     /// Records in order.
     pub fn forward(&self) -> Result<Forward<'_>> {
-        let f = self.open()?;
-        Ok(Forward {
-            sp: self,
-            r: BufReader::with_capacity(BLOCK * self.width * 8, f),
-            left: self.n,
-            bytes: vec![0; self.width * 8],
-            rec: Vec::with_capacity(self.width),
-        })
+        Ok(Forward { sp: self, f: self.open()?, next: 0, block: Vec::new(), at: 0, bytes: Vec::new() })
     }
 
     /// Records from the last to the first.
@@ -136,25 +132,35 @@ impl Spill {
     }
 }
 
-/// Sequential reader of a [`Spill`].
+/// Sequential reader of a [`Spill`]: blocks of [`BLOCK`] records.
 pub struct Forward<'a> {
     sp: &'a Spill,
-    r: BufReader<File>,
-    left: usize,
+    f: File,
+    /// Records not yet loaded are `next..n`.
+    next: usize,
+    block: Vec<f64>,
+    /// Next record of the loaded block.
+    at: usize,
     bytes: Vec<u8>,
-    rec: Vec<f64>,
 }
 
 impl Forward<'_> {
     /// The next record, `None` after the last.
     pub fn next_rec(&mut self) -> Result<Option<&[f64]>> {
-        if self.left == 0 {
-            return Ok(None);
+        let w = self.sp.width;
+        if self.at * w >= self.block.len() {
+            if self.next >= self.sp.n {
+                return Ok(None);
+            }
+            let end = (self.next + BLOCK).min(self.sp.n);
+            self.bytes.resize((end - self.next) * w * 8, 0);
+            self.f.read_exact(&mut self.bytes).map_err(|e| io_err(&self.sp.tmp, &e))?;
+            decode(&self.bytes, &mut self.block);
+            self.next = end;
+            self.at = 0;
         }
-        self.left -= 1;
-        self.r.read_exact(&mut self.bytes).map_err(|e| io_err(&self.sp.tmp, &e))?;
-        decode(&self.bytes, &mut self.rec);
-        Ok(Some(&self.rec))
+        self.at += 1;
+        Ok(self.block.get((self.at - 1) * w..self.at * w))
     }
 }
 
@@ -206,21 +212,58 @@ fn unkey(k: u64) -> f64 {
 /// order, as `gaps::median_dt`): the first 16-bit digit is counted while the stream is read
 /// ([`MedianDt::push`]), the other three in further passes over the intervals
 /// ([`MedianDt::finish`]). Memory: one table of 2¹⁶ counts.
+///
+/// Timestamps written with a fixed number of decimals give only a handful of distinct
+/// intervals: up to [`DISTINCT`] of them are also counted exactly in a small hash table, and
+/// then the median comes from that table without further passes.
 pub struct MedianDt {
     counts: Vec<u64>,
     n: usize,
+    /// Open addressing: `(key, count)`, count 0 = empty; `None` once more than
+    /// [`DISTINCT`] distinct intervals were seen.
+    table: Option<Vec<(u64, u64)>>,
+    distinct: usize,
 }
+
+/// Most distinct intervals counted exactly (the table has twice as many slots).
+pub const DISTINCT: usize = 1024;
 
 impl Default for MedianDt {
     fn default() -> Self {
-        MedianDt { counts: vec![0; 1 << 16], n: 0 }
+        MedianDt { counts: vec![0; 1 << 16], n: 0, table: Some(vec![(0, 0); 2 * DISTINCT]), distinct: 0 }
     }
 }
 
 impl MedianDt {
     pub fn push(&mut self, dt: f64) {
-        self.counts[(key(dt) >> 48) as usize] += 1;
+        let k = key(dt);
+        self.counts[(k >> 48) as usize] += 1;
         self.n += 1;
+        let mut full = false;
+        if let Some(tab) = &mut self.table {
+            let mask = tab.len() - 1;
+            let mut i = (k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as usize & mask;
+            loop {
+                let slot = &mut tab[i];
+                if slot.1 == 0 {
+                    if self.distinct == DISTINCT {
+                        full = true;
+                    } else {
+                        *slot = (k, 1);
+                        self.distinct += 1;
+                    }
+                    break;
+                }
+                if slot.0 == k {
+                    slot.1 += 1;
+                    break;
+                }
+                i = (i + 1) & mask;
+            }
+        }
+        if full {
+            self.table = None;
+        }
     }
 
     /// The median, `None` without intervals. `pass(f)` must call `f` on every interval
@@ -230,6 +273,16 @@ impl MedianDt {
             return Ok(None);
         }
         let mut rank = (self.n / 2) as u64;
+        if let Some(tab) = &self.table {
+            let mut v: Vec<(u64, u64)> = tab.iter().copied().filter(|e| e.1 > 0).collect();
+            v.sort_unstable();
+            for (k, c) in v {
+                if rank < c {
+                    return Ok(Some(unkey(k)));
+                }
+                rank -= c;
+            }
+        }
         let mut prefix = 0u64;
         for digit in 0..4u32 {
             if digit > 0 {
@@ -295,7 +348,9 @@ mod tests {
         let mut v: Vec<f64> = (0..2001).map(|i| 0.01 + (i % 7) as f64 * f64::EPSILON * 0.01).collect();
         v.extend((0..500).map(|i| 0.5 + i as f64));
         v.extend([1e-300, 3e300, 0.0099999, 0.0100001]);
-        for len in [1, 2, 3, 10, v.len()] {
+        // More distinct values than the exact table holds: the radix passes.
+        v.extend((0..3000).map(|i| 0.01 * (1.0 + 1e-6 * ((i * 7919) % 3001) as f64)));
+        for len in [1, 2, 3, 10, 2505, v.len()] {
             let x = &v[..len];
             let mut m = MedianDt::default();
             x.iter().for_each(|&d| m.push(d));
