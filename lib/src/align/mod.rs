@@ -11,9 +11,12 @@
 //!    [`xcorr`]).
 //! 5. the IMU resampled (linear, [`resample`]) at every mocap frame inside the overlap.
 //!
-//! Memory: the IMU stream is read once; its records are spilled verbatim to a temporary
-//! file and read back in step 5, so only `t`, `gyr` and line numbers (40 bytes a sample)
-//! and the mocap arrays stay in memory.
+//! Memory (docs/vicon-align.md, "Memory"): bounded, whatever the recording's length. The
+//! IMU is read twice (the file again, or a verbatim copy of stdin); per-sample `[t, gyr]`
+//! and every per-frame mocap array live in temporary binary files ([`spill`]); the marker
+//! gap filling and the zero-phase filter stream over them ([`gaps::GapFiller`],
+//! [`zerophase`]) with the same bits as the whole-array code; the clock search reads only
+//! its windows; pass 2 holds two IMU records.
 
 // `!(x > 0.0)` is deliberate throughout: a NaN must fail every such check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -290,6 +293,18 @@ fn parse_markers_flat(raw: &str, names: &[String]) -> Option<Vec<MarkerSeen>> {
     (i == b.len()).then_some(out)
 }
 
+/// A field's text `[n,n,n]` (JSON numbers, finite) as [`Record::vec3`] reads it, in one
+/// scan; `None` = anything else (then `Record::vec3` decides, with its error message).
+fn vec3_text(raw: &str) -> Option<[f64; 3]> {
+    let b = raw.as_bytes();
+    if b.first() != Some(&b'[') {
+        return None;
+    }
+    let mut i = 1;
+    let v = three_numbers(b, &mut i)?;
+    (i == b.len()).then_some(v)
+}
+
 fn skip_ws(b: &[u8], i: &mut usize) {
     while b.get(*i).is_some_and(|c| matches!(c, b' ' | b'\t' | b'\n' | b'\r')) {
         *i += 1;
@@ -523,7 +538,10 @@ fn read_imu<R: BufRead>(imu: &mut Reader<R>, reread: Option<&Path>) -> Result<Pa
     let mut lines = cli::LineMap::default();
     let mut buf = Vec::with_capacity(1 << 17);
     while let Some(rec) = imu.next_record()? {
-        let gy = rec.vec3(schema::GYR).map_err(|m| imu.err(m))?;
+        let gy = match rec.raw(schema::GYR).and_then(vec3_text) {
+            Some(v) => v,
+            None => rec.vec3(schema::GYR).map_err(|m| imu.err(m))?,
+        };
         let t = rec.f64(schema::T).map_err(|m| imu.err(m))?;
         if g.is_empty() {
             t_first = t;
@@ -748,11 +766,25 @@ pub fn align_with<R: BufRead, W: Write>(
         if t.map(f64::to_bits) != t_pass1.map(f64::to_bits) {
             return Err(changed());
         }
+        let opt3 = |key: &str| match rec.raw(key) {
+            None | Some("null") => Ok(None),
+            Some(raw) => match vec3_text(raw) {
+                Some(v) => Ok(Some(v)),
+                None => rec.vec3_opt(key).map_err(at),
+            },
+        };
+        // Checked in this order: acc, gyr, mag, sat.
+        let acc = opt3(schema::ACC)?;
+        let gyr = match rec.raw(schema::GYR).and_then(vec3_text) {
+            Some(v) => v,
+            None => rec.vec3(schema::GYR).map_err(at)?,
+        };
+        let mag = opt3(schema::MAG)?;
         Ok(ImuRec {
             t: t.unwrap_or(f64::NAN),
-            acc: rec.vec3_opt(schema::ACC).map_err(at)?,
-            gyr: rec.vec3(schema::GYR).map_err(at)?,
-            mag: rec.vec3_opt(schema::MAG).map_err(at)?,
+            acc,
+            gyr,
+            mag,
             sat: rec.bool_opt(schema::SAT).map_err(at)?,
             rec,
         })
