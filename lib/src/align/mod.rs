@@ -369,73 +369,79 @@ const POW10: [f64; 23] = [
 /// other number goes through `str::parse`.
 fn json_number(s: &[u8], i: &mut usize) -> Option<f64> {
     let start = *i;
+    let mut p = start;
     let mut m: u64 = 0;
-    let mut nd = 0usize; // decimal digits read (only the first 19 accumulate in m)
-    let mut frac = 0i64; // digits after the point accumulated in m
-    let mut digits = |i: &mut usize, is_frac: bool| -> bool {
-        let s0 = *i;
-        while let Some(c) = s.get(*i).filter(|c| c.is_ascii_digit()) {
-            if nd < 19 {
-                m = m * 10 + u64::from(c - b'0');
-                frac += i64::from(is_frac);
-            }
-            nd += 1;
-            *i += 1;
-        }
-        *i > s0
-    };
-    let neg = s.get(*i) == Some(&b'-');
-    if neg {
-        *i += 1;
-    }
-    match s.get(*i) {
-        Some(b'0') => {
-            *i += 1; // a leading 0 adds nothing to m
-        }
+    let mut nd = 0usize; // digits in m (a leading 0 adds nothing); more than 19 = slow path
+    let neg = s.get(p) == Some(&b'-');
+    p += usize::from(neg);
+    match s.get(p) {
+        Some(b'0') => p += 1,
         Some(b'1'..=b'9') => {
-            digits(i, false);
+            while let Some(&c) = s.get(p) {
+                let d = c.wrapping_sub(b'0');
+                if d > 9 {
+                    break;
+                }
+                if nd < 19 {
+                    m = m * 10 + u64::from(d);
+                }
+                nd += 1;
+                p += 1;
+            }
         }
         _ => return None,
     }
-    if s.get(*i) == Some(&b'.') {
-        *i += 1;
-        if !digits(i, true) {
+    let mut frac = 0i64;
+    if s.get(p) == Some(&b'.') {
+        p += 1;
+        let p0 = p;
+        while let Some(&c) = s.get(p) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            if nd < 19 {
+                m = m * 10 + u64::from(d);
+                frac += 1;
+            }
+            nd += 1;
+            p += 1;
+        }
+        if p == p0 {
             return None;
         }
     }
     let mut exp = 0i64;
-    if matches!(s.get(*i), Some(b'e' | b'E')) {
-        *i += 1;
-        let eneg = match s.get(*i) {
-            Some(b'+') => {
-                *i += 1;
-                false
-            }
-            Some(b'-') => {
-                *i += 1;
-                true
-            }
-            _ => false,
-        };
-        let s0 = *i;
-        while let Some(c) = s.get(*i).filter(|c| c.is_ascii_digit()) {
-            exp = (exp * 10 + i64::from(c - b'0')).min(1 << 40);
-            *i += 1;
+    if matches!(s.get(p), Some(b'e' | b'E')) {
+        p += 1;
+        let eneg = s.get(p) == Some(&b'-');
+        if matches!(s.get(p), Some(b'+' | b'-')) {
+            p += 1;
         }
-        if *i == s0 {
+        let p0 = p;
+        while let Some(&c) = s.get(p) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            exp = (exp * 10 + i64::from(d)).min(1 << 40);
+            p += 1;
+        }
+        if p == p0 {
             return None;
         }
         if eneg {
             exp = -exp;
         }
     }
+    *i = p;
     let e10 = exp - frac;
     let v = if nd <= 19 && m <= 1 << 53 && (-22..=22).contains(&e10) {
         let x = m as f64;
         let x = if e10 >= 0 { x * POW10[e10 as usize] } else { x / POW10[(-e10) as usize] };
         if neg { -x } else { x }
     } else {
-        std::str::from_utf8(s.get(start..*i)?).ok()?.parse::<f64>().ok()?
+        std::str::from_utf8(s.get(start..p)?).ok()?.parse::<f64>().ok()?
     };
     v.is_finite().then_some(v)
 }
