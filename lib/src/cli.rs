@@ -65,15 +65,10 @@ pub fn open_input(path: Option<&Path>) -> Result<(String, Box<dyn BufRead + Send
     }
 }
 
-/// A record reader on a path or standard input. With `IMUTRAJ_PREFETCH=1` in the
-/// environment it parses ahead on a thread of its own ([`Reader::prefetch`]): faster in
-/// wall-clock time when a core is free, but it costs CPU time (records allocated on one
-/// thread and freed on another), so a pipeline of tools sharing the cores is better off
-/// without it, and it is off by default.
+/// A record reader on a path or standard input.
 pub fn reader(path: Option<&Path>) -> Result<Reader<Box<dyn BufRead + Send>>> {
     let (name, r) = open_input(path)?;
-    let r = Reader::new(r, name);
-    if std::env::var_os("IMUTRAJ_PREFETCH").is_some_and(|v| v == "1") { r.prefetch() } else { Ok(r) }
+    Ok(Reader::new(r, name))
 }
 
 /// A record writer on standard output.

@@ -80,6 +80,10 @@ pub struct Record {
     replaced: bool,
     /// `t` as the reader checked it (`f64("t")` of the unchanged record), so it is parsed once.
     t: Option<f64>,
+    /// `own` is exactly `,"key":value` of each field added to a compact line, in order: such
+    /// a record is written as its line up to the closing brace, then `own` (false once a set
+    /// value is replaced, and for records not read from a compact line).
+    tail: bool,
     /// A one-word filter of the keys present ([`key_bit`] of each, all bits when a key was
     /// escaped): a lookup of an absent key, as every new field's `set` is, stops here.
     key_bits: u64,
@@ -90,9 +94,15 @@ thread_local! {
     static FIELD_HINTS: [std::cell::Cell<u8>; 64] = const { [const { std::cell::Cell::new(0) }; 64] };
 }
 
-/// A key's bit in [`Record::key_bits`]: a 6-bit hash of its length and last byte.
+/// A key's bit in [`Record::key_bits`]: a 6-bit hash of its length and first, middle and
+/// last bytes (the fields of a zupt or vicon-align stream all have bits of their own).
 fn key_bit(key: &[u8]) -> u64 {
-    1u64 << ((key.len() * 7 + usize::from(key.last().copied().unwrap_or(0))) & 63)
+    let at = |i: usize| key.get(i).map_or(0, |&c| usize::from(c));
+    let h = key.len().wrapping_mul(0x9E37)
+        ^ at(key.len().wrapping_sub(1)).wrapping_mul(0x85EB)
+        ^ at(0).wrapping_mul(0xC2B2)
+        ^ at(key.len() / 2).wrapping_mul(0x27D4);
+    1u64 << ((h >> 7) & 63)
 }
 
 /// Map key that borrows from the line when it has no escape sequences.
@@ -458,7 +468,8 @@ impl Record {
         let mut fields = Vec::with_capacity(16);
         if let Some((compact, key_bits)) = scan::object(&line, &mut fields) {
             let n_line = fields.len();
-            return Ok(Record { line, fields, n_line, compact, key_bits, ..Record::default() });
+            let tail = compact && n_line > 0;
+            return Ok(Record { line, fields, n_line, compact, key_bits, tail, ..Record::default() });
         }
         Self::parse_serde(line)
     }
@@ -668,20 +679,44 @@ impl Record {
         self.get::<[f64; 4]>(key).map_err(|e| fix_len_msg(e, key, 4))
     }
 
-    fn put(&mut self, key: &'static str, value: Text) {
+    /// Where a setter writes `key`'s value: the field's index when it exists, and the
+    /// start of the value in `own`. A new field of a record whose set values are its tail
+    /// ([`Record::tail`]) is written there as `,"key":` first.
+    fn begin(&mut self, key: &'static str) -> (Option<usize>, usize) {
+        if self.own.capacity() == 0 {
+            self.own.reserve(OWN_CAPACITY);
+        }
+        let i = self.find(key);
+        match i {
+            None if self.tail => {
+                self.own.extend_from_slice(b",\"");
+                self.own.extend_from_slice(key.as_bytes());
+                self.own.extend_from_slice(b"\":");
+            }
+            Some(i) if i >= self.n_line => self.tail = false,
+            _ => {}
+        }
+        (i, self.own.len())
+    }
+
+    /// Give field `i` (or a new field `key`) the value `own[start..]` (after [`Record::begin`]).
+    fn put(&mut self, i: Option<usize>, key: &'static str, start: usize) {
+        let value = Text::Own(start..self.own.len());
         if key == "t" {
             self.t = None;
         }
-        if self.fields.capacity() < 16 {
-            self.fields.reserve(16 - self.fields.len().min(16));
-        }
         self.modified = true;
-        match self.find(key) {
+        match i {
             Some(i) => {
                 self.replaced |= i < self.n_line;
-                self.fields[i].value = value;
+                if let Some(f) = self.fields.get_mut(i) {
+                    f.value = value;
+                }
             }
             None => {
+                if self.fields.capacity() < 16 {
+                    self.fields.reserve(16 - self.fields.len().min(16));
+                }
                 self.key_bits |= key_bit(key.as_bytes());
                 let tag = key_tag(key.as_bytes());
                 self.fields.push(Field { key: Text::Static(key), key_is_json: false, tag, value });
@@ -692,31 +727,25 @@ impl Record {
     /// Set (add or replace) a field. A replaced field keeps its position; a new one goes
     /// last. Non-finite floats serialise as `null` (unknown), never as invalid JSON.
     pub fn set<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) {
-        if self.own.capacity() == 0 {
-            self.own.reserve(OWN_CAPACITY);
-        }
-        let start = self.own.len();
+        let (i, start) = self.begin(key);
         // Writing into a buffer through serde_json cannot fail for our value types; if a
         // custom Serialize impl fails we store null rather than panic.
         if serde_json::to_writer(&mut self.own, value).is_err() {
             self.own.truncate(start);
             self.own.extend_from_slice(b"null");
         }
-        self.put(key, Text::Own(start..self.own.len()));
+        self.put(i, key, start);
     }
 
     /// [`Record::set`] of a slice of floats, the hot path of every tool's output: the same
     /// bytes as serde_json writes (its own formatter, `null` for a non-finite element),
     /// without a serializer in between.
     pub fn set_f64s(&mut self, key: &'static str, v: &[f64]) {
-        if self.own.capacity() == 0 {
-            self.own.reserve(OWN_CAPACITY);
-        }
-        let start = self.own.len();
+        let (i, start) = self.begin(key);
         let mut fmt = zmij::Buffer::new();
         self.own.push(b'[');
-        for (i, x) in v.iter().enumerate() {
-            if i > 0 {
+        for (k, x) in v.iter().enumerate() {
+            if k > 0 {
                 self.own.push(b',');
             }
             if x.is_finite() {
@@ -726,15 +755,34 @@ impl Record {
             }
         }
         self.own.push(b']');
-        self.put(key, Text::Own(start..self.own.len()));
+        self.put(i, key, start);
+    }
+
+    /// [`Record::set_f64s`], or `null` for `None` (as `set` writes an `Option`).
+    pub fn set_f64s_opt(&mut self, key: &'static str, v: Option<&[f64]>) {
+        match v {
+            Some(v) => self.set_f64s(key, v),
+            None => self.set_raw(key, "null"),
+        }
+    }
+
+    /// [`Record::set`] of one float: the bytes serde_json writes (`null` when not finite).
+    pub fn set_f64(&mut self, key: &'static str, x: f64) {
+        let (i, start) = self.begin(key);
+        if x.is_finite() {
+            self.own.extend_from_slice(zmij::Buffer::new().format_finite(x).as_bytes());
+        } else {
+            self.own.extend_from_slice(b"null");
+        }
+        self.put(i, key, start);
     }
 
     /// Set a field to raw JSON text that the caller guarantees is valid (e.g. copied from
     /// another record).
     pub fn set_raw(&mut self, key: &'static str, json: &str) {
-        let start = self.own.len();
+        let (i, start) = self.begin(key);
         self.own.extend_from_slice(json.as_bytes());
-        self.put(key, Text::Own(start..self.own.len()));
+        self.put(i, key, start);
     }
 
     /// Remove a field (for tools that own it and must not pass a stale value on).
@@ -746,6 +794,7 @@ impl Record {
             }
             self.modified = true;
             self.replaced = true;
+            self.tail = false;
             self.t = None;
         }
     }
@@ -772,6 +821,12 @@ impl Record {
         }
         // Fields only appended to a compact line: the line up to its closing brace, then the
         // new fields (the same bytes as rebuilding it field by field).
+        if self.tail && self.compact && !self.replaced && line.len() >= 2 {
+            out.extend_from_slice(&line.as_bytes()[..line.len() - 1]);
+            out.extend_from_slice(&self.own);
+            out.extend_from_slice(b"}\n");
+            return;
+        }
         if self.compact && !self.replaced && line.len() >= 2 {
             out.extend_from_slice(&line.as_bytes()[..line.len() - 1]);
             for (i, f) in self.fields.iter().enumerate().skip(self.n_line) {
@@ -832,51 +887,26 @@ impl<T: BufRead + ?Sized> BufReadDyn for T {}
 
 /// Reads records from a `BufRead`, one per line, with exact line numbers.
 pub struct Reader<R> {
-    /// The source; `None` once it moved to the thread of [`Reader::prefetch`].
-    src: Option<R>,
+    src: R,
     name: String,
     line_no: usize,
     buf: Vec<u8>,
     max_line: usize,
     require_t: bool,
     last_t: Option<f64>,
-    pre: Option<Prefetch>,
-}
-
-/// Records a prefetching reader takes from its thread in one message.
-const PREFETCH_BATCH: usize = 1024;
-/// Messages queued between the thread and the tool: with the batch being filled and the one
-/// being used, at most 4 096 records (≈ 8 MB) are held ahead of the tool. Large batches
-/// keep the two threads from waking each other for every few records.
-const PREFETCH_QUEUE: usize = 2;
-
-/// One message of the reading thread: the next records in order, and after the last of
-/// them, when the input ended, the end: its line count, or the error that stopped it.
-struct Batch {
-    records: Vec<Record>,
-    end: Option<Result<usize>>,
-}
-
-/// The tool's side of [`Reader::prefetch`].
-struct Prefetch {
-    rx: std::sync::mpsc::Receiver<Batch>,
-    cur: std::vec::IntoIter<Record>,
-    end: Option<Result<usize>>,
-    finished: bool,
 }
 
 impl<R: BufRead> Reader<R> {
     /// `name` is what error messages call this input (`<stdin>` or a path).
     pub fn new(src: R, name: impl Into<String>) -> Self {
         Reader {
-            src: Some(src),
+            src,
             name: name.into(),
             line_no: 0,
             buf: Vec::with_capacity(512),
             max_line: DEFAULT_MAX_LINE,
             require_t: true,
             last_t: None,
-            pre: None,
         }
     }
 
@@ -910,14 +940,10 @@ impl<R: BufRead> Reader<R> {
     /// The next record, `None` at end of input. Blank lines are skipped (they hold no
     /// sample); an unterminated last line is read like any other.
     pub fn next_record(&mut self) -> Result<Option<Record>> {
-        if let Some(p) = self.pre.as_mut() {
-            return p.next(&self.name, &mut self.line_no);
-        }
-        let Some(src) = self.src.as_mut() else { return Ok(None) };
         loop {
             self.buf.clear();
             let limit = self.max_line as u64 + 1;
-            let mut bounded = std::io::Read::take(src as &mut dyn BufReadDyn, limit);
+            let mut bounded = std::io::Read::take(&mut self.src as &mut dyn BufReadDyn, limit);
             let n = bounded.read_until(b'\n', &mut self.buf).map_err(|e| Error::io(self.name.clone(), &e))?;
             if n == 0 {
                 return Ok(None);
@@ -959,106 +985,7 @@ impl<R: BufRead> Reader<R> {
             return Ok(Some(rec));
         }
     }
-}
 
-/// Parsing ahead on a second core. A filter spends about half its time splitting and
-/// parsing lines; with a free core doing it, the tool's own work overlaps the parsing of
-/// the next records (`cli::reader` turns it on with `IMUTRAJ_PREFETCH=1`). Order, line numbers and errors are those of the plain
-/// reader: the thread runs the same [`Reader::next_record`] and hands over its records in
-/// order, then the end of the input or the error that stopped it.
-impl<R: BufRead + Send + 'static> Reader<R> {
-    /// Move the reading and parsing to a background thread (call it after the other
-    /// settings). At most 4 096 records are parsed ahead, so memory stays bounded; on a live
-    /// stream, records reach the tool in batches of up to 1 024. The thread ends at the end
-    /// of the input, at an error, or when the reader is dropped.
-    pub fn prefetch(mut self) -> Result<Self> {
-        let Some(src) = self.src.take() else { return Ok(self) };
-        let mut inner = Reader {
-            src: Some(src),
-            name: self.name.clone(),
-            line_no: self.line_no,
-            buf: Vec::with_capacity(512),
-            max_line: self.max_line,
-            require_t: self.require_t,
-            last_t: self.last_t,
-            pre: None,
-        };
-        let (tx, rx) = std::sync::mpsc::sync_channel(PREFETCH_QUEUE);
-        std::thread::Builder::new()
-            .name("imutraj-reader".into())
-            .spawn(move || {
-                loop {
-                    let mut records = Vec::with_capacity(PREFETCH_BATCH);
-                    let mut end = None;
-                    while records.len() < PREFETCH_BATCH {
-                        match inner.next_record() {
-                            Ok(Some(r)) => records.push(r),
-                            Ok(None) => {
-                                end = Some(Ok(inner.line_no));
-                                break;
-                            }
-                            Err(e) => {
-                                end = Some(Err(e));
-                                break;
-                            }
-                        }
-                    }
-                    let last = end.is_some();
-                    // A closed receiver: the tool stopped reading (finished or failed).
-                    if tx.send(Batch { records, end }).is_err() || last {
-                        return;
-                    }
-                }
-            })
-            .map_err(|e| Error::io(self.name.clone(), &e))?;
-        self.pre = Some(Prefetch { rx, cur: Vec::new().into_iter(), end: None, finished: false });
-        Ok(self)
-    }
-}
-
-impl Prefetch {
-    fn next(&mut self, name: &str, line_no: &mut usize) -> Result<Option<Record>> {
-        loop {
-            if let Some(r) = self.cur.next() {
-                *line_no = r.line_no;
-                return Ok(Some(r));
-            }
-            if self.finished {
-                return Ok(None);
-            }
-            if let Some(end) = self.end.take() {
-                self.finished = true;
-                return match end {
-                    Ok(n) => {
-                        *line_no = n;
-                        Ok(None)
-                    }
-                    Err(e) => {
-                        *line_no = e.line.unwrap_or(*line_no);
-                        Err(e)
-                    }
-                };
-            }
-            match self.rx.recv() {
-                Ok(b) => {
-                    self.cur = b.records.into_iter();
-                    self.end = b.end;
-                }
-                // The thread ended without an end message: it panicked (a bug).
-                Err(_) => {
-                    self.finished = true;
-                    return Err(Error::data_at(
-                        name,
-                        *line_no + 1,
-                        "internal error: the reading thread stopped",
-                    ));
-                }
-            }
-        }
-    }
-}
-
-impl<R: BufRead> Reader<R> {
     /// Read every remaining record (for tools that need a whole recording).
     pub fn read_all(&mut self) -> Result<Vec<Record>> {
         let mut v = Vec::new();
@@ -1342,8 +1269,60 @@ mod tests {
             b.set_f64s("x", &v);
             a.set("y", v.as_slice());
             b.set_f64s("y", &v);
+            let first = v.first().copied();
+            a.set("z", &first.map(|x| [x]));
+            b.set_f64s_opt("z", first.as_ref().map(std::slice::from_ref));
+            a.set("t", &first.unwrap_or(f64::NAN));
+            b.set_f64("t", first.unwrap_or(f64::NAN));
             proptest::prop_assert_eq!(a.to_json_line(), b.to_json_line());
         }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(500))]
+
+        /// Any sequence of sets and removes on a line, against a model: the list of
+        /// (key, value text) in order, written out by hand.
+        #[test]
+        fn sets_and_removes_write_what_the_model_writes(
+            line in proptest::sample::select(vec![r#"{"t":1,"a":[1,2]}"#, r#"{ "t": 1, "a": [1, 2] }"#, "{}", r#"{"t":1,"a\u0062":2}"#]),
+            ops in proptest::collection::vec((0..5usize, 0..4usize, -3.0..3.0f64), 0..8),
+        ) {
+            const KEYS: [&str; 4] = ["t", "a", "new1", "new2"];
+            let mut rec = Record::parse(line.to_owned()).unwrap();
+            let mut model: Vec<(String, String)> = rec.keys().zip(rec.fields.iter().map(|f| rec.text(&f.value).to_owned())).collect();
+            for (op, k, x) in ops {
+                let key = KEYS[k];
+                let text = match op {
+                    0 => { rec.set_f64s(key, &[x, 1.0]); format!("[{},1.0]", zmij::Buffer::new().format_finite(x)) }
+                    1 => { rec.set_f64(key, x); zmij::Buffer::new().format_finite(x).to_owned() }
+                    2 => { rec.set_raw(key, "null"); "null".to_owned() }
+                    3 => { rec.set(key, &(x > 0.0)); (x > 0.0).to_string() }
+                    _ => { rec.remove(key); model.retain(|(m, _)| m != key); continue; }
+                };
+                match model.iter_mut().find(|(m, _)| m == key) {
+                    Some(e) => e.1 = text,
+                    None => model.push((key.to_owned(), text)),
+                }
+            }
+            let got = rec.to_json_line();
+            let back = Record::parse(got.clone()).unwrap();
+            let want: Vec<(String, String)> = back.keys().zip(back.fields.iter().map(|f| back.text(&f.value).to_owned())).collect();
+            proptest::prop_assert_eq!(&want, &model, "{}", got);
+            if !rec.modified {
+                proptest::prop_assert_eq!(got, line.trim());
+            }
+        }
+    }
+
+    #[test]
+    fn a_compact_line_gets_its_new_fields_appended_byte_for_byte() {
+        let mut r = Record::parse(r#"{"t":1,"a":[1,2]}"#.into()).unwrap();
+        r.set_f64s("b", &[0.5, f64::NAN]);
+        r.set_f64("c", 2.0);
+        assert_eq!(r.to_json_line(), r#"{"t":1,"a":[1,2],"b":[0.5,null],"c":2.0}"#);
+        r.set_f64("b", 3.0);
+        assert_eq!(r.to_json_line(), r#"{"t":1,"a":[1,2],"b":3.0,"c":2.0}"#);
     }
 
     #[test]
@@ -1362,64 +1341,6 @@ mod tests {
         }
         assert_eq!(scan::digits(b"", 0), 0);
         assert_eq!(scan::digits(b"12", 2), 2);
-    }
-
-    /// A stream of `n` records with blank lines, `\r\n` endings and, when asked, a bad line.
-    fn long_stream(n: usize, bad_at: Option<usize>) -> String {
-        let mut s = String::new();
-        for i in 0..n {
-            if Some(i) == bad_at {
-                s.push_str("{\"t\":oops}\n");
-            } else if i % 97 == 5 {
-                s.push_str("\n  \r\n");
-            }
-            s.push_str(&format!("{{\"t\":{i},\"acc\":[{i}.5,-0.0,1e-3]}}\r\n"));
-        }
-        s.push_str("\n\n");
-        s
-    }
-
-    /// What a reader gives, record by record: lines, texts, and how it ends.
-    fn drain<R: BufRead>(mut r: Reader<R>) -> (Vec<(usize, String)>, String, usize) {
-        let mut v = Vec::new();
-        let end = loop {
-            match r.next_record() {
-                Ok(Some(rec)) => {
-                    assert_eq!(rec.line_no, r.line_no());
-                    v.push((rec.line_no, rec.to_json_line()));
-                }
-                Ok(None) => break "end".to_owned(),
-                Err(e) => break e.to_string(),
-            }
-        };
-        (v, end, r.line_no())
-    }
-
-    #[test]
-    fn prefetching_reader_gives_the_same_records_lines_and_errors() {
-        for (n, bad) in
-            [(0, None), (1, None), (1023, None), (1024, None), (1025, None), (5000, None), (3000, Some(2100))]
-        {
-            let text = long_stream(n, bad);
-            let plain = drain(Reader::new(std::io::Cursor::new(text.clone().into_bytes()), "in"));
-            let pre = drain(Reader::new(std::io::Cursor::new(text.into_bytes()), "in").prefetch().unwrap());
-            assert_eq!(plain, pre, "{n} records, bad line at {bad:?}");
-            assert_eq!(plain.0.len(), bad.unwrap_or(n), "{n}");
-        }
-        // Time going back, through the thread.
-        let text = "{\"t\":1}\n{\"t\":2}\n{\"t\":2}\n".to_owned();
-        let pre = drain(Reader::new(std::io::Cursor::new(text.into_bytes()), "in").prefetch().unwrap());
-        assert_eq!(pre.0.len(), 2);
-        assert_eq!(pre.1, "in:3: time t = 2 s repeats the previous sample's 2 s");
-        assert_eq!(pre.2, 3);
-    }
-
-    #[test]
-    fn a_dropped_prefetching_reader_does_not_hang() {
-        let text = long_stream(50_000, None);
-        let mut r = Reader::new(std::io::Cursor::new(text.into_bytes()), "in").prefetch().unwrap();
-        assert!(r.next_record().unwrap().is_some());
-        drop(r);
     }
 }
 

@@ -827,30 +827,30 @@ pub fn align_with<R: BufRead, W: Write>(
         let wgt = ((tau - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
         let base = if wgt < 0.5 { a } else { b };
         let mut rec = base.rec.clone();
-        rec.set(schema::T, &tm);
+        rec.set_f64(schema::T, tm);
         match (a.acc, b.acc) {
-            (Some(x), Some(y)) => rec.set(schema::ACC, &lerp(x, y, wgt)),
+            (Some(x), Some(y)) => rec.set_f64s(schema::ACC, &lerp(x, y, wgt)),
             _ if rec.has(schema::ACC) => rec.set_raw(schema::ACC, "null"),
             _ => {}
         }
-        rec.set(schema::GYR, &lerp(a.gyr, b.gyr, wgt));
+        rec.set_f64s(schema::GYR, &lerp(a.gyr, b.gyr, wgt));
         match (a.mag, b.mag) {
-            (Some(x), Some(y)) => rec.set(schema::MAG, &lerp(x, y, wgt)),
+            (Some(x), Some(y)) => rec.set_f64s(schema::MAG, &lerp(x, y, wgt)),
             _ if rec.has(schema::MAG) => rec.set_raw(schema::MAG, "null"),
             _ => {}
         }
         if a.sat.is_some() || b.sat.is_some() {
             let s = a.sat.unwrap_or(false) || b.sat.unwrap_or(false);
             sat_frames += s as usize;
-            rec.set(schema::SAT, &s);
+            rec.set_raw(schema::SAT, if s { "true" } else { "false" });
         }
         let gap = b.t - a.t > gap_thr && wgt > 0.0 && wgt < 1.0;
         gap_frames += gap as usize;
-        rec.set(schema::GAP, &gap);
-        rec.set(schema::REF_POS, &fr.pos);
+        rec.set_raw(schema::GAP, if gap { "true" } else { "false" });
+        rec.set_f64s_opt(schema::REF_POS, fr.pos.as_ref().map(|v| &v[..]));
         no_ref += fr.q.is_none() as usize;
-        rec.set(schema::REF_Q, &fr.q);
-        rec.set(schema::REF_GYR, &fr.gyr);
+        rec.set_f64s_opt(schema::REF_Q, fr.q.as_ref().map(|v| &v[..]));
+        rec.set_f64s_opt(schema::REF_GYR, fr.gyr.as_ref().map(|v| &v[..]));
         out.write(&rec)?;
     }
     let frames_out = mocap.n - before.frames - after.frames;
