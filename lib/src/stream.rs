@@ -800,6 +800,14 @@ impl Record {
     }
 
     fn write_field(&self, f: &Field, out: &mut Vec<u8>) {
+        // A field of a compact line is `"key":value` there already, in one piece.
+        if self.compact
+            && let (Text::Line(k), Text::Line(v)) = (&f.key, &f.value)
+            && let Some(text) = k.start.checked_sub(1).and_then(|s| self.line.as_bytes().get(s..v.end))
+        {
+            out.extend_from_slice(text);
+            return;
+        }
         if f.key_is_json {
             out.extend_from_slice(self.bytes(&f.key));
         } else {
