@@ -11,8 +11,9 @@ MEM=$TMP/memory
 mkdir -p "$MEM"
 # Disk: the recording (≈ 1 MB a task of NDJSON, plus ≈ 0.75 MB a task of truth while it is
 # written) and, since vicon-align and dynamos-segment read the pipe, their temporary copies
-# of it in $TMPDIR (≈ 1.7 MB a task together). Refuse rather than fill the disk.
-need_mb=$((MEM_TASKS * 4))
+# of it in $TMPDIR (≈ 1.7 MB a task together) plus their per-sample spills (≈ 0.7 MB a task;
+# 1.52 GB measured for vicon-align at the 8-hour peak). Refuse rather than fill the disk.
+need_mb=$((MEM_TASKS * 5))
 for d in "$MEM" "${TMPDIR:-/tmp}"; do
   avail_mb=$(df -Pm "$d" | awk 'NR == 2 { print $4 }')
   if [ -n "$avail_mb" ] && [ "$avail_mb" -lt "$need_mb" ]; then
