@@ -98,11 +98,13 @@ impl Lowpass {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn signal() -> Vec<f64> {
-        (0..60)
+    /// The test signal of the SciPy reference values: `n` samples at 100 Hz of
+    /// sin(2π·1.3·t) + 0.5·cos(2π·17·t) + 0.1·t.
+    pub(crate) fn signal_n(n: usize) -> Vec<f64> {
+        (0..n)
             .map(|i| {
                 let t = i as f64 / 100.0;
                 (2.0 * std::f64::consts::PI * 1.3 * t).sin()
@@ -115,7 +117,7 @@ mod tests {
     // Reference values: SciPy 1.17.1, `sosfiltfilt(butter(N, fc, fs=100, output="sos"), x)`.
     #[test]
     fn matches_scipy_second_order_6hz() {
-        let y = Lowpass::butter(2, 6.0, 100.0).unwrap().filtfilt(&signal()).unwrap();
+        let y = Lowpass::butter(2, 6.0, 100.0).unwrap().filtfilt(&signal_n(60)).unwrap();
         let want = [
             (0, 0.4747736458760806),
             (7, 0.5151231642394857),
@@ -129,7 +131,7 @@ mod tests {
 
     #[test]
     fn matches_scipy_fourth_order_1_5hz() {
-        let y = Lowpass::butter(4, 1.5, 100.0).unwrap().filtfilt(&signal()).unwrap();
+        let y = Lowpass::butter(4, 1.5, 100.0).unwrap().filtfilt(&signal_n(60)).unwrap();
         let want = [
             (0, 0.6378034179037678),
             (7, 0.7023145764916572),

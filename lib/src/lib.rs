@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod error;
 pub mod filter;
+pub mod median;
 pub mod rot;
 pub mod schema;
 pub mod stream;

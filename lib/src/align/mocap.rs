@@ -4,7 +4,7 @@
 //! range by the clock search.
 //!
 //! Markers: parse → `T` (times) + `R` (raw marker positions); the median frame interval
-//! (exact, [`super::spill::MedianDt`]) gives the rate, the grid check, the longest filled
+//! (exact, [`crate::median::MedianDt`]) gives the rate, the grid check, the longest filled
 //! gap and the filter design; `R` read forward → gap filling ([`super::gaps::GapFiller`]) →
 //! forward filter pass ([`super::zerophase::ForwardRun`], one spill per marker); those
 //! spills read backward → backward filter pass → cluster frame → angular velocity
@@ -13,12 +13,13 @@
 //! Each frame's result is computed with the same arithmetic as the whole-array code, so
 //! the output has the same bits.
 
-use super::spill::{MedianDt, Spill, SpillWriter};
+use super::spill::{self, Spill, SpillWriter};
 use super::zerophase::{BackwardRun, Design, ForwardRun};
 use super::{FilterReport, MarkerReport, Options, angvel, cluster, gaps, marker_names, parse_markers};
 use crate::cli;
 use crate::error::{Error, Result};
 use crate::filter::Lowpass;
+use crate::median::MedianDt;
 use crate::schema;
 
 /// Width of the `B` records: `[mask, pos × 3, q (w, x, y, z) × 4, gyr × 3]`, mask bits
@@ -174,18 +175,7 @@ pub fn read_mocap(opts: &Options) -> Result<Mocap> {
         None => return Err(Error::data_in(name, "no mocap frames")),
     };
     // The median interval (three more passes over the times), then the grid check.
-    let every_dt = |f: &mut dyn FnMut(f64)| -> Result<()> {
-        let mut r = t.forward()?;
-        let mut prev: Option<f64> = None;
-        while let Some(v) = r.next_rec()? {
-            if let Some(p) = prev {
-                f(v[0] - p);
-            }
-            prev = Some(v[0]);
-        }
-        Ok(())
-    };
-    let h = med.finish(every_dt)?.unwrap_or(0.0);
+    let h = med.finish(|f| spill::each_step(&t, f))?.unwrap_or(0.0);
     {
         let mut r = t.forward()?;
         let mut prev: Option<f64> = None;

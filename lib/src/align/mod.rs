@@ -39,10 +39,11 @@ use serde::Serialize;
 
 use crate::cli;
 use crate::error::{Error, Result};
+use crate::median::MedianDt;
 use crate::schema;
 use crate::stream::{Reader, Record, Writer};
 use mocap::Mocap;
-use spill::{MedianDt, Spill, SpillWriter};
+use spill::{Spill, SpillWriter};
 
 /// Settings of one run (the flags of `vicon-align`).
 #[derive(Debug, Clone)]
@@ -707,19 +708,7 @@ pub fn align_with<R: BufRead, W: Write>(
     if n_imu < 3 {
         return Err(Error::data_in(imu_name, format!("{n_imu} IMU samples: at least 3 are needed")));
     }
-    let imu_dt = median
-        .finish(|f| {
-            let mut r = g.forward()?;
-            let mut prev: Option<f64> = None;
-            while let Some(v) = r.next_rec()? {
-                if let Some(p) = prev {
-                    f(v[0] - p);
-                }
-                prev = Some(v[0]);
-            }
-            Ok(())
-        })?
-        .unwrap_or(0.0);
+    let imu_dt = median.finish(|f| spill::each_step(&g, f))?.unwrap_or(0.0);
     let gap_thr = opts.gap_factor * imu_dt;
     // Clock.
     let st = drift::Settings {

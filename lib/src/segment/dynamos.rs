@@ -164,45 +164,20 @@ pub fn sampling_rate<S: Series + ?Sized>(t: &S) -> Result<f64> {
 
 /// The median step of `t`: element ⌊m / 2⌋ (0-based) of the m = n − 1 steps
 /// `t[i + 1] − t[i]` sorted by `f64::total_cmp` (the upper median for an even m), exact,
-/// in bounded memory: a radix selection on the 64-bit total-order key of each step, 16 bits
-/// a pass (four passes over `t`, 65 536 counters). Fewer than two samples: an error.
+/// in bounded memory ([`crate::median::MedianDt`]: passes over `t`). Fewer than two
+/// samples: an error.
 pub fn median_step<S: Series + ?Sized>(t: &S) -> Result<f64> {
-    let n = t.len().saturating_sub(1);
-    if n == 0 {
-        return Err(Error::data("fewer than two samples: no sampling rate"));
-    }
-    // Monotone in `total_cmp`: flip every bit of a negative value, the sign bit of the others.
-    let key = |x: f64| {
-        let b = x.to_bits();
-        if b >> 63 == 1 { !b } else { b | 1 << 63 }
-    };
-    let unkey = |k: u64| f64::from_bits(if k >> 63 == 1 { k & !(1 << 63) } else { !k });
-    let mut rank = n / 2;
-    let mut prefix = 0u64;
-    let mut counts = vec![0usize; 1 << 16];
-    for pass in 0..4u32 {
-        let shift = 48 - 16 * pass;
-        counts.iter_mut().for_each(|c| *c = 0);
+    let steps = |f: &mut dyn FnMut(f64)| -> Result<()> {
         let mut prev = None;
         t.scan(0, t.len(), &mut |_, v| {
             if let Some(p) = prev.replace(v) {
-                let k = key(v - p);
-                if pass == 0 || k >> (shift + 16) == prefix {
-                    counts[((k >> shift) & 0xffff) as usize] += 1;
-                }
+                f(v - p);
             }
-        })?;
-        let mut digit = 0;
-        for (d, &c) in counts.iter().enumerate() {
-            if rank < c {
-                digit = d as u64;
-                break;
-            }
-            rank -= c;
-        }
-        prefix = (prefix << 16) | digit;
-    }
-    Ok(unkey(prefix))
+        })
+    };
+    let mut m = crate::median::MedianDt::default();
+    steps(&mut |d| m.push(d))?;
+    m.finish(steps)?.ok_or_else(|| Error::data("fewer than two samples: no sampling rate"))
 }
 
 #[cfg(test)]

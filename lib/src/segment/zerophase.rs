@@ -254,16 +254,7 @@ mod tests {
     // for 60 samples; for 16 samples (N = 4: the shortest signal SciPy accepts, "must be
     // greater than padlen, which is 15", = Lowpass::min_len); N = 3 has a first-order section
     // (b₂ = a₂ = 0), so SciPy pads 12 samples, not 15.
-    fn signal(n: usize) -> Vec<f64> {
-        (0..n)
-            .map(|i| {
-                let t = i as f64 / 100.0;
-                (2.0 * std::f64::consts::PI * 1.3 * t).sin()
-                    + 0.5 * (2.0 * std::f64::consts::PI * 17.0 * t).cos()
-                    + 0.1 * t
-            })
-            .collect()
-    }
+    use crate::filter::tests::signal_n as signal;
 
     #[test]
     fn matches_scipy() {
