@@ -53,6 +53,7 @@ struct Field {
 
 /// A key's length and first and last bytes, never 0: most lookups of a present key compare
 /// one word per field before the one whose key they compare in full.
+#[inline(always)]
 fn key_tag(key: &[u8]) -> u32 {
     let first = u32::from(key.first().copied().unwrap_or(0));
     let last = u32::from(key.last().copied().unwrap_or(0));
@@ -60,7 +61,7 @@ fn key_tag(key: &[u8]) -> u32 {
 }
 
 /// One stream sample: a JSON object whose fields keep their original text and order.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct Record {
     line: String,
     /// Text of the values (and escaped keys) set by the tool; always UTF-8 (serde_json
@@ -89,6 +90,27 @@ pub struct Record {
     key_bits: u64,
 }
 
+impl Clone for Record {
+    fn clone(&self) -> Self {
+        let mut r = Record::default();
+        r.clone_from(self);
+        r
+    }
+
+    /// A copy into this record's buffers: a tool that writes one record per output sample
+    /// from a few input ones (vicon-align) allocates nothing per sample.
+    fn clone_from(&mut self, src: &Self) {
+        // Every field named, so a new one cannot be forgotten here.
+        let Record { line, own, fields, line_no, modified, n_line, compact, replaced, t, tail, key_bits } =
+            src;
+        self.line.clone_from(line);
+        self.own.clone_from(own);
+        self.fields.clone_from(fields);
+        (self.line_no, self.modified, self.n_line, self.compact) = (*line_no, *modified, *n_line, *compact);
+        (self.replaced, self.t, self.tail, self.key_bits) = (*replaced, *t, *tail, *key_bits);
+    }
+}
+
 thread_local! {
     /// Where the last key of each [`key_bit`] slot was found ([`Record::find`]).
     static FIELD_HINTS: [std::cell::Cell<u8>; 64] = const { [const { std::cell::Cell::new(0) }; 64] };
@@ -96,6 +118,7 @@ thread_local! {
 
 /// A key's bit in [`Record::key_bits`]: a 6-bit hash of its length and first, middle and
 /// last bytes (the fields of a zupt or vicon-align stream all have bits of their own).
+#[inline(always)]
 fn key_bit(key: &[u8]) -> u64 {
     let at = |i: usize| key.get(i).map_or(0, |&c| usize::from(c));
     let h = key.len().wrapping_mul(0x9E37)
@@ -278,27 +301,32 @@ mod scan {
         fn field_value(&mut self) -> Option<()> {
             match self.peek()? {
                 b'-' | b'0'..=b'9' => self.number(),
-                b'[' => {
-                    let start = self.i;
-                    self.i += 1;
-                    loop {
-                        if !matches!(self.peek(), Some(b'-' | b'0'..=b'9')) || self.number().is_none() {
-                            break;
-                        }
-                        match self.peek() {
-                            Some(b',') => self.i += 1,
-                            Some(b']') => {
-                                self.i += 1;
-                                return Some(());
-                            }
-                            _ => break,
-                        }
-                    }
-                    self.i = start;
-                    self.value(0)
-                }
+                b'[' if self.number_array() => Some(()),
                 _ => self.value(0),
             }
+        }
+
+        /// At `[`: a compact array of numbers, `[n,n,…]`, and whether it was one (when not,
+        /// nothing is consumed).
+        #[inline(always)]
+        fn number_array(&mut self) -> bool {
+            let start = self.i;
+            self.i += 1;
+            loop {
+                if !matches!(self.peek(), Some(b'-' | b'0'..=b'9')) || self.number().is_none() {
+                    break;
+                }
+                match self.peek() {
+                    Some(b',') => self.i += 1,
+                    Some(b']') => {
+                        self.i += 1;
+                        return true;
+                    }
+                    _ => break,
+                }
+            }
+            self.i = start;
+            false
         }
 
         fn value(&mut self, depth: usize) -> Option<()> {
@@ -334,6 +362,9 @@ mod scan {
                     }
                 }
                 b'[' => {
+                    if self.number_array() {
+                        return Some(());
+                    }
                     if depth >= MAX_DEPTH {
                         return None;
                     }
@@ -369,7 +400,49 @@ mod scan {
     /// Fields of a one-line JSON object, and whether it is compact (no whitespace between
     /// its top-level tokens). `None`: let serde_json parse it.
     /// The second value is the key filter of the fields ([`super::key_bit`]).
+    /// The keys of the last line scanned on this thread, in order, with their
+    /// [`super::key_tag`] and [`super::key_bit`]: the records of a stream share their
+    /// layout, so a key is most often checked with one comparison instead of a byte loop.
+    #[derive(Default)]
+    struct Layout {
+        text: Vec<u8>,
+        /// End of each key in `text`, its tag and its bit.
+        keys: Vec<(usize, u32, u64)>,
+    }
+
+    impl Layout {
+        /// Key `n` of the last line when the line's bytes at `i` are that key, quoted:
+        /// the key's range, tag and bit. Those bytes are a string [`S::string`] accepts
+        /// (the stored key has no quote, backslash or control byte) with the same range.
+        #[inline]
+        fn matches(&self, n: usize, b: &[u8], i: usize) -> Option<(usize, usize, u32, u64)> {
+            let &(end, tag, bit) = self.keys.get(n)?;
+            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.0);
+            let key = self.text.get(start..end)?;
+            let (k0, k1) = (i + 1, i + 1 + key.len());
+            (b.get(i) == Some(&b'"') && b.get(k0..k1) == Some(key) && b.get(k1) == Some(&b'"'))
+                .then_some((k0, k1, tag, bit))
+        }
+
+        /// Key `n` of this line is `key`: keys `n..` of the last line are forgotten.
+        fn set(&mut self, n: usize, key: &[u8], tag: u32, bit: u64) {
+            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.0);
+            self.keys.truncate(n);
+            self.text.truncate(start);
+            self.text.extend_from_slice(key);
+            self.keys.push((self.text.len(), tag, bit));
+        }
+    }
+
+    thread_local! {
+        static LAYOUT: std::cell::RefCell<Layout> = std::cell::RefCell::new(Layout::default());
+    }
+
     pub(super) fn object(line: &str, fields: &mut Vec<Field>) -> Option<(bool, u64)> {
+        LAYOUT.with_borrow_mut(|layout| object_with(line, fields, layout))
+    }
+
+    fn object_with(line: &str, fields: &mut Vec<Field>, layout: &mut Layout) -> Option<(bool, u64)> {
         let mut s = S { b: line.as_bytes(), i: 0 };
         s.ws();
         s.eat(b'{')?;
@@ -378,9 +451,21 @@ mod scan {
         let mut seen = 0u64;
         if s.eat(b'}').is_none() {
             loop {
-                let (k0, k1) = s.string()?;
+                let n = fields.len();
+                let (k0, k1, tag, bit) = match layout.matches(n, s.b, s.i) {
+                    Some(k) => {
+                        s.i = k.1 + 1;
+                        k
+                    }
+                    None => {
+                        let (k0, k1) = s.string()?;
+                        let key = &s.b[k0..k1];
+                        let (tag, bit) = (super::key_tag(key), super::key_bit(key));
+                        layout.set(n, key, tag, bit);
+                        (k0, k1, tag, bit)
+                    }
+                };
                 let key = &s.b[k0..k1];
-                let bit = super::key_bit(key);
                 let repeat = seen & bit != 0;
                 seen |= bit;
                 if repeat
@@ -399,7 +484,7 @@ mod scan {
                 fields.push(Field {
                     key: Text::Line(k0..k1),
                     key_is_json: false,
-                    tag: super::key_tag(key),
+                    tag,
                     value: Text::Line(v0..s.i),
                 });
                 compact &= !s.ws();
@@ -536,6 +621,7 @@ impl Record {
             }
     }
 
+    #[inline(always)]
     fn find(&self, key: &str) -> Option<usize> {
         let kb = key.as_bytes();
         let bit = key_bit(kb);
@@ -682,6 +768,7 @@ impl Record {
     /// Where a setter writes `key`'s value: the field's index when it exists, and the
     /// start of the value in `own`. A new field of a record whose set values are its tail
     /// ([`Record::tail`]) is written there as `,"key":` first.
+    #[inline(always)]
     fn begin(&mut self, key: &'static str) -> (Option<usize>, usize) {
         if self.own.capacity() == 0 {
             self.own.reserve(OWN_CAPACITY);
@@ -700,6 +787,7 @@ impl Record {
     }
 
     /// Give field `i` (or a new field `key`) the value `own[start..]` (after [`Record::begin`]).
+    #[inline(always)]
     fn put(&mut self, i: Option<usize>, key: &'static str, start: usize) {
         let value = Text::Own(start..self.own.len());
         if key == "t" {
@@ -847,9 +935,30 @@ impl Record {
             return;
         }
         out.push(b'{');
-        for (i, f) in self.fields.iter().enumerate() {
+        let mut i = 0;
+        while let Some(f) = self.fields.get(i) {
             if i > 0 {
                 out.push(b',');
+            }
+            i += 1;
+            // Unchanged fields of a compact line that follow each other there (the next key
+            // starts after `,"`) are one piece of it.
+            if self.compact
+                && let (Text::Line(k), Text::Line(v)) = (&f.key, &f.value)
+                && let Some(start) = k.start.checked_sub(1)
+            {
+                let mut end = v.end;
+                while let Some(g) = self.fields.get(i)
+                    && let (Text::Line(k), Text::Line(v)) = (&g.key, &g.value)
+                    && k.start == end + 2
+                {
+                    end = v.end;
+                    i += 1;
+                }
+                if let Some(text) = self.line.as_bytes().get(start..end) {
+                    out.extend_from_slice(text);
+                    continue;
+                }
             }
             self.write_field(f, out);
         }
@@ -1233,6 +1342,11 @@ mod tests {
             r#"{"t":1.0e+05,"task":3,"phase":0,"gap":false,"x":1.5}"#,
             r#"[1,2]"#,
             r#"{"a":"#,
+            // A key that starts as the last line's key at the same place but goes on.
+            r#"{"a":1}"#,
+            r#"{"ab:1,"c":2}"#,
+            r#"{"a":1}"#,
+            r#"{"a"}"#,
         ] {
             same_as_serde(line);
         }
@@ -1254,6 +1368,20 @@ mod tests {
         #[test]
         fn scanner_agrees_with_serde_on_any_text(s in "[{}\\[\\]\\\":,0-9a-z.eE+\\- ]{0,24}") {
             same_as_serde(&s);
+        }
+
+        /// Lines whose keys share prefixes and positions with the line before (the scanner
+        /// checks a key against the last line's key at the same place first).
+        #[test]
+        fn scanner_agrees_with_serde_line_after_line(
+            lines in proptest::collection::vec(proptest::collection::vec((0..7usize, 0..3usize), 0..5), 1..6),
+        ) {
+            const KEYS: [&str; 7] = ["t", "ac", "acc", "a", "acc\\\"", "x\\u0041", "t2"];
+            const VALUES: [&str; 3] = ["1", "[1.5,-2]", "{\"O\":[1,2,3]}"];
+            for fields in lines {
+                let body: Vec<String> = fields.iter().map(|&(k, v)| format!("\"{}\":{}", KEYS[k], VALUES[v])).collect();
+                same_as_serde(&format!("{{{}}}", body.join(",")));
+            }
         }
 
         #[test]
@@ -1293,10 +1421,13 @@ mod tests {
         /// (key, value text) in order, written out by hand.
         #[test]
         fn sets_and_removes_write_what_the_model_writes(
-            line in proptest::sample::select(vec![r#"{"t":1,"a":[1,2]}"#, r#"{ "t": 1, "a": [1, 2] }"#, "{}", r#"{"t":1,"a\u0062":2}"#]),
-            ops in proptest::collection::vec((0..5usize, 0..4usize, -3.0..3.0f64), 0..8),
+            line in proptest::sample::select(vec![
+                r#"{"t":1,"a":[1,2]}"#, r#"{ "t": 1, "a": [1, 2] }"#, "{}", r#"{"t":1,"a\u0062":2}"#,
+                r#"{"t":1,"a":[1,2],"b":{"x":[3]},"c":null,"d":"s"}"#,
+            ]),
+            ops in proptest::collection::vec((0..6usize, 0..6usize, -3.0..3.0f64), 0..8),
         ) {
-            const KEYS: [&str; 4] = ["t", "a", "new1", "new2"];
+            const KEYS: [&str; 6] = ["t", "a", "b", "d", "new1", "new2"];
             let mut rec = Record::parse(line.to_owned()).unwrap();
             let mut model: Vec<(String, String)> = rec.keys().zip(rec.fields.iter().map(|f| rec.text(&f.value).to_owned())).collect();
             for (op, k, x) in ops {
@@ -1306,7 +1437,15 @@ mod tests {
                     1 => { rec.set_f64(key, x); zmij::Buffer::new().format_finite(x).to_owned() }
                     2 => { rec.set_raw(key, "null"); "null".to_owned() }
                     3 => { rec.set(key, &(x > 0.0)); (x > 0.0).to_string() }
-                    _ => { rec.remove(key); model.retain(|(m, _)| m != key); continue; }
+                    4 => { rec.remove(key); model.retain(|(m, _)| m != key); continue; }
+                    _ => {
+                        // A copy into a record whose buffers hold more is the same record.
+                        let mut c = Record::parse(r#"{"zz":[1,2,3,4,5,6,7,8,9],"y":1,"x":2,"w":3,"v":4}"#.into()).unwrap();
+                        c.set_f64s("q", &[x; 4]);
+                        c.clone_from(&rec);
+                        rec = c;
+                        continue;
+                    }
                 };
                 match model.iter_mut().find(|(m, _)| m == key) {
                     Some(e) => e.1 = text,
@@ -1317,6 +1456,11 @@ mod tests {
             let back = Record::parse(got.clone()).unwrap();
             let want: Vec<(String, String)> = back.keys().zip(back.fields.iter().map(|f| back.text(&f.value).to_owned())).collect();
             proptest::prop_assert_eq!(&want, &model, "{}", got);
+            // A compact line stays compact, field for field.
+            if rec.compact {
+                let fields: Vec<String> = model.iter().map(|(k, v)| format!("\"{k}\":{v}")).collect();
+                proptest::prop_assert_eq!(&got, &format!("{{{}}}", fields.join(",")));
+            }
             if !rec.modified {
                 proptest::prop_assert_eq!(got, line.trim());
             }

@@ -790,6 +790,8 @@ pub fn align_with<R: BufRead, W: Write>(
     let mut br = mocap.b.backward()?;
     // Index of win[0] (the sample j of the bracketing pair j, j + 1).
     let mut j = 0usize;
+    // The output record, its buffers reused from frame to frame.
+    let mut out_rec = Record::new();
     while let (Some(tv), Some(bv)) = (tr.next_rec()?, br.next_rec()?) {
         let tm = tv[0];
         let fr = mocap::Frame::decode(bv);
@@ -815,7 +817,8 @@ pub fn align_with<R: BufRead, W: Write>(
         let (a, b) = (&win[0], &win[1]);
         let wgt = ((tau - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
         let base = if wgt < 0.5 { a } else { b };
-        let mut rec = base.rec.clone();
+        let rec = &mut out_rec;
+        rec.clone_from(&base.rec);
         rec.set_f64(schema::T, tm);
         match (a.acc, b.acc) {
             (Some(x), Some(y)) => rec.set_f64s(schema::ACC, &lerp(x, y, wgt)),
@@ -840,7 +843,7 @@ pub fn align_with<R: BufRead, W: Write>(
         no_ref += fr.q.is_none() as usize;
         rec.set_f64s_opt(schema::REF_Q, fr.q.as_ref().map(|v| &v[..]));
         rec.set_f64s_opt(schema::REF_GYR, fr.gyr.as_ref().map(|v| &v[..]));
-        out.write(&rec)?;
+        out.write(rec)?;
     }
     let frames_out = mocap.n - before.frames - after.frames;
     let peak = fit.windows.iter().map(|w| w.peak_correlation).fold(f64::INFINITY, f64::min);
