@@ -10,6 +10,7 @@ pub mod filter;
 pub mod median;
 pub mod rot;
 pub mod schema;
+pub mod spill;
 pub mod stream;
 
 pub mod align;

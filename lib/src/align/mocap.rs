@@ -1,26 +1,27 @@
 //! The mocap side of vicon-align in bounded memory: the stream is parsed once into
-//! temporary binary files ([`super::spill`]), then turned into one reference record per
+//! temporary binary files ([`crate::spill`]), then turned into one reference record per
 //! frame (`ref_pos`, `ref_q`, `ref_gyr`) on disk, read back in order by pass 2 and by index
 //! range by the clock search.
 //!
 //! Markers: parse → `T` (times) + `R` (raw marker positions); the median frame interval
 //! (exact, [`crate::median::MedianDt`]) gives the rate, the grid check, the longest filled
 //! gap and the filter design; `R` read forward → gap filling ([`super::gaps::GapFiller`]) →
-//! forward filter pass ([`super::zerophase::ForwardRun`], one spill per marker); those
+//! forward filter pass ([`super::runs::ForwardRun`], one spill per marker); those
 //! spills read backward → backward filter pass → cluster frame → angular velocity
 //! ([`super::angvel::Reverse`]) → `B`, written from the last frame to the first.
 //! Rigid body: parse → `T` + `R` (`ref_q`, `ref_pos`); `R` read backward → rate → `B`.
 //! Each frame's result is computed with the same arithmetic as the whole-array code, so
 //! the output has the same bits.
 
-use super::spill::{self, Spill, SpillWriter};
-use super::zerophase::{BackwardRun, Design, ForwardRun};
+use super::runs::{BackwardRun, ForwardRun};
 use super::{FilterReport, MarkerReport, Options, angvel, cluster, gaps, marker_names, parse_markers};
 use crate::cli;
 use crate::error::{Error, Result};
 use crate::filter::Lowpass;
+use crate::filter::zerophase::Design;
 use crate::median::MedianDt;
 use crate::schema;
+use crate::spill::{Spill, SpillWriter};
 
 /// Width of the `B` records: `[mask, pos × 3, q (w, x, y, z) × 4, gyr × 3]`, mask bits
 /// 1 = pos, 2 = q, 4 = gyr.
@@ -175,7 +176,7 @@ pub fn read_mocap(opts: &Options) -> Result<Mocap> {
         None => return Err(Error::data_in(name, "no mocap frames")),
     };
     // The median interval (three more passes over the times), then the grid check.
-    let h = med.finish(|f| spill::each_step(&t, f))?.unwrap_or(0.0);
+    let h = med.finish(|f| t.each_step(f))?.unwrap_or(0.0);
     {
         let mut r = t.forward()?;
         let mut prev: Option<f64> = None;
@@ -213,7 +214,7 @@ pub fn read_mocap(opts: &Options) -> Result<Mocap> {
     }
     let lowpass =
         if opts.cutoff_hz > 0.0 { Some(Lowpass::butter(opts.order, opts.cutoff_hz, fs)?) } else { None };
-    let design = lowpass.as_ref().map(|lp| Design::of(lp, fs)).transpose()?;
+    let design = lowpass.as_ref().map(Design::new);
     let max_gap = (opts.max_gap_s * fs + 1e-9).floor().max(0.0) as usize;
     let mut rep = MarkerReport { max_gap_frames: max_gap, ..Default::default() };
     let oi = opts.origin.as_ref().and_then(|o| names.iter().position(|n| n == o)).unwrap_or(0);

@@ -13,9 +13,9 @@
 //!
 //! Memory (docs/vicon-align.md, "Memory"): bounded, whatever the recording's length. The
 //! IMU is read twice (the file again, or a verbatim copy of stdin); per-sample `[t, gyr]`
-//! and every per-frame mocap array live in temporary binary files ([`spill`]); the marker
-//! gap filling and the zero-phase filter stream over them ([`gaps::GapFiller`],
-//! [`zerophase`]) with the same bits as the whole-array code; the clock search reads only
+//! and every per-frame mocap array live in temporary binary files ([`crate::spill`]); the
+//! marker gap filling and the zero-phase filter stream over them ([`gaps::GapFiller`],
+//! [`runs`]) with the same bits as the whole-array code; the clock search reads only
 //! its windows; pass 2 holds two IMU records.
 
 // `!(x > 0.0)` is deliberate throughout: a NaN must fail every such check.
@@ -27,9 +27,8 @@ pub mod drift;
 pub mod gaps;
 pub mod mocap;
 pub mod resample;
-pub mod spill;
+pub mod runs;
 pub mod xcorr;
-pub mod zerophase;
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
@@ -41,9 +40,9 @@ use crate::cli;
 use crate::error::{Error, Result};
 use crate::median::MedianDt;
 use crate::schema;
+use crate::spill::{Spill, SpillWriter};
 use crate::stream::{Reader, Record, Writer};
 use mocap::Mocap;
-use spill::{Spill, SpillWriter};
 
 /// Settings of one run (the flags of `vicon-align`).
 #[derive(Debug, Clone)]
@@ -708,7 +707,7 @@ pub fn align_with<R: BufRead, W: Write>(
     if n_imu < 3 {
         return Err(Error::data_in(imu_name, format!("{n_imu} IMU samples: at least 3 are needed")));
     }
-    let imu_dt = median.finish(|f| spill::each_step(&g, f))?.unwrap_or(0.0);
+    let imu_dt = median.finish(|f| g.each_step(f))?.unwrap_or(0.0);
     let gap_thr = opts.gap_factor * imu_dt;
     // Clock.
     let st = drift::Settings {

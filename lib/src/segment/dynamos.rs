@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use super::otsu::otsu;
 use super::postprocess::Interval;
-use super::spill::Series;
+use super::series::Series;
 use crate::error::{Error, Result};
 use crate::filter::Lowpass;
 

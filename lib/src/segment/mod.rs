@@ -7,21 +7,20 @@
 //! - [`events`]: the event correction to four phases per task (thesis §3.3.1);
 //! - [`tool`]: the stream filter and its report; [`validate`]: comparison against the
 //!   simulator's truth;
-//! - [`spill`]: per-sample series on disk and the [`spill::Series`] trait the segmentation
-//!   reads Ω and `t` through; [`zerophase`]: SciPy's `sosfiltfilt` in bounded memory (both
-//!   for the bounded-memory tool, issue 10).
+//! - [`series`]: the [`series::Series`] trait the segmentation reads Ω and `t` through, in
+//!   memory or on disk ([`crate::spill`]; the tool's Ω comes from the streaming zero-phase
+//!   filter [`crate::filter::zerophase`]: bounded memory, issue 10).
 
 pub mod dynamos;
 pub mod events;
 pub mod otsu;
 pub mod postprocess;
+pub mod series;
 pub mod slides;
 pub mod slides_tool;
-pub mod spill;
 pub mod tasks;
 pub mod tool;
 pub mod validate;
-pub mod zerophase;
 
 use serde::Serialize;
 
@@ -30,7 +29,7 @@ use crate::filter::Lowpass;
 use dynamos::Threshold;
 use events::{PhaseFeat, Reference};
 use postprocess::{Interval, Post, PostParams};
-use spill::{Series, Window};
+use series::{Series, Window};
 
 /// Every parameter of the segmentation.
 #[derive(Debug, Clone, Serialize)]

@@ -9,7 +9,7 @@
 //! maximum their mean is taken (as MATLAB's `graythresh` does), so a run of empty bins
 //! between two classes puts the threshold in its middle.
 
-use super::spill::Series;
+use super::series::Series;
 use crate::error::Result;
 
 /// Otsu threshold of `x` with `bins` histogram bins (MATLAB `graythresh` uses 256).

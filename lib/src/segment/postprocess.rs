@@ -25,7 +25,7 @@
 
 use serde::Serialize;
 
-use super::spill::Series;
+use super::series::Series;
 use crate::error::Result;
 
 /// A movement: inclusive sample indices. A split leaves two movements sharing one sample.

@@ -7,7 +7,7 @@
 //! the previous task's end (the end of the gap) to the last active sample before the next gap.
 
 use super::postprocess::Interval;
-use super::spill::Series;
+use super::series::Series;
 use crate::error::{Error, Result};
 
 /// The result of the split.

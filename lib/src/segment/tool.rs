@@ -3,14 +3,15 @@
 //! and `phase` appended (records out = records in, same order), and optionally a report.
 //!
 //! Memory is bounded whatever the length of the recording (issue 10): every per-sample
-//! series lives in a temporary file in `$TMPDIR` ([`super::spill`]), never in RAM.
+//! series lives in a temporary file in `$TMPDIR` ([`crate::spill`]), never in RAM.
 //! - Pass 1 reads the records once: `t` goes to a spill (8 bytes a sample), `gyr` to another
 //!   (24 bytes a sample), and, when the input is not a regular file, the record text to a
 //!   temporary copy for pass 2.
 //! - The sampling rate (exact median step, [`super::dynamos::median_step`]) is found by
-//!   passes over the `t` spill; each gyroscope axis is low-pass filtered by a streaming
-//!   [`super::zerophase::ZeroPhase`] (bit for bit SciPy's `sosfiltfilt`), the `gyr` spill is
-//!   removed, and Ω (8 bytes a sample) is written to its own spill.
+//!   passes over the `t` spill; the gyroscope's three axes are low-pass filtered by a
+//!   streaming [`crate::filter::zerophase::ZeroPhase`] (bit for bit SciPy's `sosfiltfilt`
+//!   on each axis), the `gyr` spill is removed, and Ω (8 bytes a sample) is written to its
+//!   own spill.
 //! - [`super::segment_series`] reads Ω in whole passes (max, task split, threshold, runs)
 //!   and one movement at a time (post-processing, refinement, peaks); `t` only at movement
 //!   boundaries. What stays in memory is per movement (a few tens of bytes each).
@@ -26,13 +27,14 @@ use serde::Serialize;
 
 use super::events::Reference;
 use super::postprocess::{Change, Interval};
-use super::spill::{BLOCK, Series, Spill, SpillWriter};
-use super::zerophase::ZeroPhase;
+use super::series::Series;
 use super::{Label, Params, Segmentation};
 use crate::cli::{self, LineMap, Lines, TempFile};
 use crate::error::{Error, Result};
 use crate::filter::Lowpass;
+use crate::filter::zerophase::ZeroPhase;
 use crate::schema::{GYR, MOVEMENT, MOVING, PHASE, TASK};
+use crate::spill::{Spill, SpillWriter};
 use crate::stream::Record;
 
 /// Options of the `dynamos-segment` command.
@@ -77,16 +79,14 @@ impl Recording {
         };
         let name = r.name().to_owned();
         let (mut t, mut gyr) =
-            (SpillWriter::new("dynamos-segment-t")?, SpillWriter::new("dynamos-segment-gyr")?);
+            (SpillWriter::create("dynamos-segment-t", 1)?, SpillWriter::create("dynamos-segment-gyr", 3)?);
         let mut lines = LineMap::default();
         let mut text_bytes = 0;
         let mut buf = Vec::with_capacity(1 << 17);
         while let Some(x) = r.next_record()? {
             let i = t.len();
-            t.push(x.f64("t").map_err(|m| r.err(m))?)?;
-            for v in x.vec3(GYR).map_err(|m| r.err(m))? {
-                gyr.push(v)?;
-            }
+            t.push(&[x.f64("t").map_err(|m| r.err(m))?])?;
+            gyr.push(&x.vec3(GYR).map_err(|m| r.err(m))?)?;
             lines.push(i, x.line_no);
             let start = buf.len();
             x.write_to(&mut buf);
@@ -267,35 +267,25 @@ fn push_opt(buf: &mut Vec<u8>, key: &[u8], v: Option<u32>) {
     }
 }
 
-/// Ω of the interleaved angular velocity `gyr`: each axis through a [`ZeroPhase`] (spilled),
-/// then `sqrt((x² + y²) + z²)` sample by sample, in the order of [`super::dynamos::omega`],
-/// into a spill. `gyr` is removed once read.
+/// Ω of the angular velocity `gyr` (one record of 3 values a sample): the three axes
+/// through one [`ZeroPhase`] (spilled), then `sqrt((x² + y²) + z²)` sample by sample, in the
+/// order of [`super::dynamos::omega`], into a spill. `gyr` is removed once read.
 fn omega(gyr: Spill, lp: &Lowpass) -> Result<Spill> {
-    let [mut x, mut y, mut z] = [ZeroPhase::new(lp)?, ZeroPhase::new(lp)?, ZeroPhase::new(lp)?];
-    let n = Series::len(&gyr) / 3;
-    let mut buf = vec![0.0; 3 * BLOCK];
-    for lo in (0..n).step_by(BLOCK) {
-        let b = &mut buf[..3 * (BLOCK.min(n - lo))];
-        gyr.read(3 * lo, b)?;
-        for v in b.chunks_exact(3) {
-            x.push(v[0])?;
-            y.push(v[1])?;
-            z.push(v[2])?;
+    let mut zp = ZeroPhase::<3>::new(lp)?;
+    {
+        let mut r = gyr.forward()?;
+        while let Some(v) = r.next_rec()? {
+            zp.push([v[0], v[1], v[2]])?;
         }
     }
     drop(gyr);
     // Errors in the order of the in-memory filter: x, then y, then z.
-    let (x, y, z) = (x.finish()?, y.finish()?, z.finish()?);
-    let mut out = SpillWriter::new("dynamos-segment-omega")?;
-    let (mut bx, mut by, mut bz) = (vec![0.0; BLOCK], vec![0.0; BLOCK], vec![0.0; BLOCK]);
-    for lo in (0..n).step_by(BLOCK) {
-        let m = BLOCK.min(n - lo);
-        x.read(lo, &mut bx[..m])?;
-        y.read(lo, &mut by[..m])?;
-        z.read(lo, &mut bz[..m])?;
-        for ((a, b), c) in bx[..m].iter().zip(&by[..m]).zip(&bz[..m]) {
-            out.push((((0.0 + a * a) + b * b) + c * c).sqrt())?;
-        }
+    let f = zp.finish()?;
+    let mut out = SpillWriter::create("dynamos-segment-omega", 1)?;
+    let mut r = f.forward()?;
+    while let Some(v) = r.next_rec()? {
+        let (a, b, c) = (v[0], v[1], v[2]);
+        out.push(&[(((0.0 + a * a) + b * b) + c * c).sqrt()])?;
     }
     out.finish()
 }

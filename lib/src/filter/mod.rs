@@ -7,6 +7,11 @@
 //! thesis's "2nd-order Butterworth at 6 Hz" is `order = 2, cutoff_hz = 6` here.
 //! MATLAB's `filtfilt` pads the edges differently, so the first and last ~3·(2·sections+1)
 //! samples differ slightly from MATLAB output.
+//!
+//! [`Lowpass::filtfilt`] filters a signal held in memory; [`zerophase`] gives the same bits
+//! on signals of any length in bounded memory (the forward pass spilled to a temporary file).
+
+pub mod zerophase;
 
 use sci_rs::signal::filter::design::{DigitalFilter, FilterBandType, FilterOutputType, Sos, butter_dyn};
 use sci_rs::signal::filter::sosfiltfilt_dyn;
@@ -63,7 +68,7 @@ impl Lowpass {
         self.cutoff_hz
     }
 
-    /// The designed second-order sections (for the streaming `segment::zerophase`).
+    /// The designed second-order sections (for the streaming [`zerophase`]).
     pub fn sections(&self) -> &[Sos<f64>] {
         &self.sos
     }
@@ -114,32 +119,64 @@ pub(crate) mod tests {
             .collect()
     }
 
-    // Reference values: SciPy 1.17.1, `sosfiltfilt(butter(N, fc, fs=100, output="sos"), x)`.
-    #[test]
-    fn matches_scipy_second_order_6hz() {
-        let y = Lowpass::butter(2, 6.0, 100.0).unwrap().filtfilt(&signal_n(60)).unwrap();
-        let want = [
-            (0, 0.4747736458760806),
-            (7, 0.5151231642394857),
-            (30, 0.6703302122989641),
-            (59, -0.45539561097540454),
-        ];
-        for (i, w) in want {
-            assert!((y[i] - w).abs() < 1e-10, "y[{i}] = {} want {w}", y[i]);
-        }
+    /// A SciPy reference case: order, cut-off (Hz, fs = 100 Hz), samples of [`signal_n`],
+    /// `(index, value)` of the zero-phase output.
+    pub(crate) type ScipyCase = (usize, f64, usize, &'static [(usize, f64)]);
+
+    /// Reference values: SciPy 1.17.1, computed once with
+    /// `sosfiltfilt(butter(N, fc, fs=100, output="sos"), signal_n(n))`: 60 samples; and 16
+    /// (N = 4: the shortest signal SciPy accepts, "must be greater than padlen, which is 15",
+    /// = `Lowpass::min_len`); N = 3 has a first-order section (b₂ = a₂ = 0), so SciPy pads 12
+    /// samples, not 15. Used here and by the streaming filter's tests (`zerophase`).
+    pub(crate) const SCIPY: [ScipyCase; 4] = [
+        (
+            2,
+            6.0,
+            60,
+            &[
+                (0, 0.4747736458760806),
+                (7, 0.5151231642394857),
+                (30, 0.6703302122989641),
+                (59, -0.45539561097540454),
+            ],
+        ),
+        (
+            4,
+            1.5,
+            60,
+            &[
+                (0, 0.6378034179037678),
+                (7, 0.7023145764916572),
+                (30, 0.41905879575687127),
+                (59, -0.1614150628967432),
+            ],
+        ),
+        (4, 1.5, 16, &[(0, 0.4650613919961871), (8, 0.4681605752376094), (15, 0.469750127995173)]),
+        (
+            3,
+            10.0,
+            60,
+            &[
+                (0, 0.4959843212699483),
+                (7, 0.533411453074787),
+                (30, 0.6782048824634778),
+                (59, -0.44000977115539),
+            ],
+        ),
+    ];
+
+    /// `|got − want| ≤ 1e-12 · max(1, |want|)` (sci-rs matches SciPy to about 12 digits).
+    pub(crate) fn close_to_scipy(got: f64, want: f64) -> bool {
+        (got - want).abs() <= 1e-12 * want.abs().max(1.0)
     }
 
     #[test]
-    fn matches_scipy_fourth_order_1_5hz() {
-        let y = Lowpass::butter(4, 1.5, 100.0).unwrap().filtfilt(&signal_n(60)).unwrap();
-        let want = [
-            (0, 0.6378034179037678),
-            (7, 0.7023145764916572),
-            (30, 0.41905879575687127),
-            (59, -0.1614150628967432),
-        ];
-        for (i, w) in want {
-            assert!((y[i] - w).abs() < 1e-10, "y[{i}] = {} want {w}", y[i]);
+    fn matches_scipy() {
+        for (order, fc, n, want) in SCIPY {
+            let y = Lowpass::butter(order, fc, 100.0).unwrap().filtfilt(&signal_n(n)).unwrap();
+            for &(i, w) in want {
+                assert!(close_to_scipy(y[i], w), "N {order} n {n}: y[{i}] = {} want {w}", y[i]);
+            }
         }
     }
 
