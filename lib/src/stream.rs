@@ -550,11 +550,26 @@ impl Record {
     /// Parse one line (without its newline). The error message names what is wrong; the
     /// caller adds input and line.
     pub fn parse(line: String) -> std::result::Result<Record, String> {
-        let mut fields = Vec::with_capacity(16);
+        Self::parse_with(line, Vec::with_capacity(16), Vec::new())
+    }
+
+    /// [`Record::parse`] of `line` into the buffers of `spare`, a record no longer needed
+    /// (a tool that reads lines itself then allocates nothing per record).
+    pub fn reparse(spare: Record, line: &str) -> std::result::Result<Record, String> {
+        let Record { line: mut text, mut fields, mut own, .. } = spare;
+        text.clear();
+        text.push_str(line);
+        fields.clear();
+        own.clear();
+        Self::parse_with(text, fields, own)
+    }
+
+    /// [`Record::parse`] into the (empty) buffers of a record no longer needed.
+    fn parse_with(line: String, mut fields: Vec<Field>, own: Vec<u8>) -> std::result::Result<Record, String> {
         if let Some((compact, key_bits)) = scan::object(&line, &mut fields) {
             let n_line = fields.len();
             let tail = compact && n_line > 0;
-            return Ok(Record { line, fields, n_line, compact, key_bits, tail, ..Record::default() });
+            return Ok(Record { line, own, fields, n_line, compact, key_bits, tail, ..Record::default() });
         }
         Self::parse_serde(line)
     }
@@ -1011,7 +1026,12 @@ pub struct Reader<R> {
     max_line: usize,
     require_t: bool,
     last_t: Option<f64>,
+    /// Records given back by [`Reader::recycle`].
+    spare: Vec<Record>,
 }
+
+/// Most records a [`Reader`] keeps for reuse (a zupt task is about a thousand samples).
+const SPARE_RECORDS: usize = 4096;
 
 impl<R: BufRead> Reader<R> {
     /// `name` is what error messages call this input (`<stdin>` or a path).
@@ -1024,6 +1044,7 @@ impl<R: BufRead> Reader<R> {
             max_line: DEFAULT_MAX_LINE,
             require_t: true,
             last_t: None,
+            spare: Vec::new(),
         }
     }
 
@@ -1077,8 +1098,19 @@ impl<R: BufRead> Reader<R> {
             if self.buf.iter().all(|b| b.is_ascii_whitespace()) {
                 continue;
             }
-            // The line moves into the record; the next one gets a fresh buffer.
-            let bytes = std::mem::replace(&mut self.buf, Vec::with_capacity(n + 256));
+            // The line moves into the record; the next one is read into a fresh buffer, or
+            // into the line of a record given back (whose other buffers the new one gets).
+            let (next, fields, own) = match self.spare.pop() {
+                Some(Record { line, mut fields, mut own, .. }) => {
+                    let mut b = line.into_bytes();
+                    b.clear();
+                    fields.clear();
+                    own.clear();
+                    (b, fields, own)
+                }
+                None => (Vec::with_capacity(n + 256), Vec::with_capacity(16), Vec::new()),
+            };
+            let bytes = std::mem::replace(&mut self.buf, next);
             let text = match String::from_utf8(bytes) {
                 Ok(s) => s,
                 Err(e) => {
@@ -1086,7 +1118,7 @@ impl<R: BufRead> Reader<R> {
                     return Err(self.err(format!("not UTF-8 text (byte {at})")));
                 }
             };
-            let mut rec = Record::parse(text).map_err(|m| self.err(m))?;
+            let mut rec = Record::parse_with(text, fields, own).map_err(|m| self.err(m))?;
             rec.line_no = self.line_no;
             if self.require_t {
                 let t = rec.f64("t").map_err(|m| self.err(m))?;
@@ -1100,6 +1132,15 @@ impl<R: BufRead> Reader<R> {
                 self.last_t = Some(t);
             }
             return Ok(Some(rec));
+        }
+    }
+
+    /// Give back a record the caller is done with (written, or dropped): the next records
+    /// are read into its buffers, so a tool that gives back what it reads allocates nothing
+    /// per record. At most [`SPARE_RECORDS`] are kept.
+    pub fn recycle(&mut self, rec: Record) {
+        if self.spare.len() < SPARE_RECORDS {
+            self.spare.push(rec);
         }
     }
 
@@ -1468,6 +1509,51 @@ mod tests {
     }
 
     #[test]
+    fn records_read_into_given_back_buffers_are_the_same_records() {
+        let text = "{\"t\":1,\"a\":[1,2]}\n\n{ \"t\": 2, \"b\": {\"x\": 1} }\n{\"t\":3}\n{\"t\":4,\"a\":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18]}\n{\"t\":4.5,\"k\\u0041\":1}\n{\"t\":5,\"a\":}\n";
+        // What a record reads as, then writes as with a field added.
+        let summary = |x: &Record| {
+            let mut y = x.clone();
+            y.set_f64("added", 2.0);
+            (x.to_json_line(), y.to_json_line(), x.line_no, x.f64("t"), x.keys().count())
+        };
+        let plain: Vec<_> = {
+            let mut r = Reader::new(text.as_bytes(), "in");
+            std::iter::from_fn(|| r.next_record().transpose()).collect()
+        };
+        let mut r = Reader::new(text.as_bytes(), "in");
+        let mut got = Vec::new();
+        while let Some(x) = r.next_record().transpose() {
+            let mut x = match x {
+                Ok(x) => x,
+                Err(e) => {
+                    got.push(Err(e));
+                    break;
+                }
+            };
+            got.push(Ok(summary(&x)));
+            // A record given back with fields set, replaced and removed, and more than one.
+            x.set_f64s("new", &[1.5; 20]);
+            x.set_raw("t", "9");
+            x.remove("a");
+            r.recycle(x.clone());
+            r.recycle(x);
+        }
+        let want: Vec<_> = plain.into_iter().map(|x| x.map(|x| summary(&x))).collect();
+        assert_eq!(format!("{got:?}"), format!("{want:?}"));
+        assert_eq!(got.len(), 6);
+        assert!(got[5].as_ref().is_err_and(|e| e.to_string().contains("in:7")), "{:?}", got[5]);
+        // The same through `reparse`.
+        let mut spare = Record::parse(r#"{"zz":[1,2,3],"t":0}"#.into()).unwrap();
+        spare.set_f64("q", 1.0);
+        for line in [r#"{"t":1,"a":[1,2]}"#, r#"{ "t": 2 }"#, r#"{"t":1,"t":2}"#, "{"] {
+            let a = Record::parse(line.into()).map(|r| r.to_json_line());
+            let b = Record::reparse(spare.clone(), line).map(|r| r.to_json_line());
+            assert_eq!(a, b, "{line}");
+        }
+    }
+
+    #[test]
     fn a_compact_line_gets_its_new_fields_appended_byte_for_byte() {
         let mut r = Record::parse(r#"{"t":1,"a":[1,2]}"#.into()).unwrap();
         r.set_f64s("b", &[0.5, f64::NAN]);
@@ -1509,6 +1595,7 @@ pub mod tools {
         let mut w = cli::stdout_writer();
         while let Some(rec) = r.next_record()? {
             w.write(&rec)?;
+            r.recycle(rec);
         }
         w.flush()
     }

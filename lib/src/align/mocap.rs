@@ -165,6 +165,7 @@ pub fn read_mocap(opts: &Options) -> Result<Mocap> {
         if let Some(w) = &mut rw {
             w.push(&rec_buf)?;
         }
+        rd.recycle(rec);
     }
     let n = tw.len();
     if n < 3 {

@@ -564,6 +564,7 @@ fn read_imu<R: BufRead>(imu: &mut Reader<R>, reread: Option<&Path>) -> Result<Pa
                 buf.clear();
             }
         }
+        imu.recycle(rec);
     }
     if let Some(mut w) = copy {
         w.write_all(&buf).map_err(|e| Error::io(copy_name.clone(), &e))?;
@@ -747,14 +748,15 @@ pub fn align_with<R: BufRead, W: Write>(
     let mut next_idx = 0usize; // index of the next record in the source
     let mut win: std::collections::VecDeque<ImuRec> = std::collections::VecDeque::with_capacity(3);
     let changed = || Error::data_in(imu_name.clone(), "the input changed while it was being read");
-    let mut read_next = |src: &mut cli::Lines<BufReader<File>>| -> Result<ImuRec> {
+    // `spare`: the record of a sample left behind, whose buffers the next one is read into.
+    let mut read_next = |src: &mut cli::Lines<BufReader<File>>, spare: Option<ImuRec>| -> Result<ImuRec> {
         let ln = lines.line_of(next_idx);
         next_idx += 1;
         let t_pass1 = g_fwd.next_rec()?.map(|r| r[0]);
         let at = |m: String| Error::data_at(imu_name.clone(), ln, m);
         let Some(line) = src.next_line()? else { return Err(changed()) };
-        let text = String::from_utf8(line.to_vec()).map_err(|_| changed())?;
-        let rec = Record::parse(text).map_err(|_| changed())?;
+        let text = std::str::from_utf8(line).map_err(|_| changed())?;
+        let rec = Record::reparse(spare.map(|s| s.rec).unwrap_or_default(), text).map_err(|_| changed())?;
         // The same record as in pass 1 (a file rewritten in between is an error).
         let t = rec.f64(schema::T).ok();
         if t.map(f64::to_bits) != t_pass1.map(f64::to_bits) {
@@ -806,12 +808,12 @@ pub fn align_with<R: BufRead, W: Write>(
             continue;
         }
         while win.len() < 2 {
-            win.push_back(read_next(&mut src)?);
+            win.push_back(read_next(&mut src, None)?);
         }
         while j + 2 < n_imu && win[1].t <= tau {
-            win.pop_front();
+            let old = win.pop_front();
             j += 1;
-            win.push_back(read_next(&mut src)?);
+            win.push_back(read_next(&mut src, old)?);
         }
         let (a, b) = (&win[0], &win[1]);
         let wgt = ((tau - a.t) / (b.t - a.t)).clamp(0.0, 1.0);

@@ -250,6 +250,7 @@ pub fn apply(a: &ApplyArgs) -> Result<()> {
             rec.set_f64s(MAG, &cm);
         }
         w.write(&rec)?;
+        reader.recycle(rec);
         n += 1;
     }
     w.flush()?;

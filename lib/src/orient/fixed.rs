@@ -88,17 +88,16 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
     let mut mean = None;
     let mut moved_at: Option<f64> = None;
     let mut records = 0usize;
-    let mut buf = Vec::with_capacity(96);
-    let emit = |out: &mut Writer<W>, mut rec: Record, a: [f64; 3], g: [f64; 3], buf: &mut Vec<u8>| {
-        set_array(&mut rec, schema::Q, &[1.0, 0.0, 0.0, 0.0], buf);
-        set_array(&mut rec, schema::ACC_FREE, &[a[0] - g[0], a[1] - g[1], a[2] - g[2]], buf);
+    let emit = |out: &mut Writer<W>, mut rec: Record, a: [f64; 3], g: [f64; 3]| {
+        set_array(&mut rec, schema::Q, &[1.0, 0.0, 0.0, 0.0]);
+        set_array(&mut rec, schema::ACC_FREE, &[a[0] - g[0], a[1] - g[1], a[2] - g[2]]);
         out.write(&rec)
     };
     while let Some(rec) = reader.next_record()? {
         records += 1;
         let a = acc_of(reader, &rec)?;
         if let Some(g) = mean {
-            emit(&mut out, rec, a, g, &mut buf)?;
+            emit(&mut out, rec, a, g)?;
             continue;
         }
         let t = rec.f64(schema::T).map_err(|m| reader.err(m))?;
@@ -135,9 +134,9 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         let g = [sum[0] / n as f64, sum[1] / n as f64, sum[2] / n as f64];
         mean = Some(g);
         for (r, ra) in held.drain(..) {
-            emit(&mut out, r, ra, g, &mut buf)?;
+            emit(&mut out, r, ra, g)?;
         }
-        emit(&mut out, rec, a, g, &mut buf)?;
+        emit(&mut out, rec, a, g)?;
     }
     let Some(start) = t0 else {
         return Err(Error::data_in(input, "empty input: no sample to orient"));

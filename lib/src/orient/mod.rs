@@ -313,13 +313,13 @@ struct Run<'a, W: std::io::Write> {
     stat: StaticRun,
     report: Report,
     seen: Vec<i64>,
-    buf: Vec<u8>,
+    /// Records written, to be given back to the reader (their buffers read the next ones).
+    spent: Vec<Record>,
 }
 
-/// `rec.set(key, v)` for an array of up to 4 numbers without `Record::set`'s re-validation of
-/// the record's whole buffer: formatted by serde_json into a reused buffer (same bytes,
-/// non-finite numbers as `null`). A hot path of `orient` and `zupt`.
-pub(crate) fn set_array(rec: &mut Record, key: &'static str, v: &[f64], _buf: &mut Vec<u8>) {
+/// `rec.set_f64s(key, v)` of an array of up to 4 numbers with −0.0 written as 0.0. A hot
+/// path of `orient` and `zupt`.
+pub(crate) fn set_array(rec: &mut Record, key: &'static str, v: &[f64]) {
     // `x + 0.0` writes −0.0 as 0.0 (same value, one spelling).
     let mut a = [0.0; 4];
     let n = v.len().min(4);
@@ -429,16 +429,15 @@ impl<W: std::io::Write> Run<'_, W> {
             seg.rep.acc_mean = seg.mean.map(|m| rot::a3(&m));
             for (mut rec, acc_t, q) in seg.window.drain(..) {
                 match q {
-                    Some(q) => set_array(&mut rec, schema::Q, &q, &mut self.buf),
+                    Some(q) => set_array(&mut rec, schema::Q, &q),
                     None => rec.set_raw(schema::Q, "null"),
                 }
                 match (acc_t, seg.mean) {
-                    (Some(a), Some(m)) => {
-                        set_array(&mut rec, schema::ACC_FREE, &rot::a3(&(a - m)), &mut self.buf)
-                    }
+                    (Some(a), Some(m)) => set_array(&mut rec, schema::ACC_FREE, &rot::a3(&(a - m))),
                     _ => rec.set_raw(schema::ACC_FREE, "null"),
                 }
                 self.out.write(&rec)?;
+                self.spent.push(rec);
             }
         }
         Ok(())
@@ -464,7 +463,9 @@ impl<W: std::io::Write> Run<'_, W> {
         let Some(seg) = self.seg.as_mut() else {
             null_fields(&mut rec);
             self.report.records_before_first_task += 1;
-            return self.out.write(&rec);
+            self.out.write(&rec)?;
+            self.spent.push(rec);
+            return Ok(());
         };
         let first = seg.rep.samples == 0;
         seg.rep.samples += 1;
@@ -549,9 +550,7 @@ impl<W: std::io::Write> Run<'_, W> {
                 }
             }
             match (p, seg.ref_frame) {
-                (Some(p), Some(f)) => {
-                    set_array(&mut rec, schema::REF_TASK, &rot::a3(&f.to_task(&p)), &mut self.buf)
-                }
+                (Some(p), Some(f)) => set_array(&mut rec, schema::REF_TASK, &rot::a3(&f.to_task(&p))),
                 _ => rec.set_raw(schema::REF_TASK, "null"),
             }
         }
@@ -563,7 +562,7 @@ impl<W: std::io::Write> Run<'_, W> {
             return Ok(());
         }
         match q {
-            Some(q) => set_array(&mut rec, schema::Q, &q, &mut self.buf),
+            Some(q) => set_array(&mut rec, schema::Q, &q),
             None => rec.set_raw(schema::Q, "null"),
         }
         let free = acc_t.and_then(|a| match opt.gravity {
@@ -571,10 +570,12 @@ impl<W: std::io::Write> Run<'_, W> {
             Gravity::Mean => seg.mean.map(|m| a - m),
         });
         match free {
-            Some(f) => set_array(&mut rec, schema::ACC_FREE, &rot::a3(&f), &mut self.buf),
+            Some(f) => set_array(&mut rec, schema::ACC_FREE, &rot::a3(&f)),
             None => rec.set_raw(schema::ACC_FREE, "null"),
         }
-        self.out.write(&rec)
+        self.out.write(&rec)?;
+        self.spent.push(rec);
+        Ok(())
     }
 }
 
@@ -615,7 +616,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             skipped_tasks: Vec::new(),
         },
         seen: Vec::new(),
-        buf: Vec::with_capacity(128),
+        spent: Vec::new(),
     };
     // `None` until the first record says whether the stream has tasks.
     let mut tasks_mode: Option<bool> = None;
@@ -623,6 +624,9 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
     let mut lead: Vec<(Record, Sample)> = Vec::new();
     let mut leading = true;
     while let Some(rec) = reader.next_record()? {
+        for r in run.spent.drain(..) {
+            reader.recycle(r);
+        }
         run.report.records += 1;
         let s = parse(&rec, opt).map_err(|m| Error::data_at(&input, rec.line_no, m))?;
         let has_tasks = *tasks_mode.get_or_insert_with(|| rec.has(schema::TASK));

@@ -226,12 +226,13 @@ struct Run<'a, W: std::io::Write> {
     report: Report,
     seen: Vec<i64>,
     use_detector: bool,
-    buf: Vec<u8>,
+    /// Records written, to be given back to the reader (their buffers read the next task).
+    spent: Vec<Record>,
 }
 
 impl<W: std::io::Write> Run<'_, W> {
     fn flush_task(&mut self, task: Task) -> Result<()> {
-        let Task { label, mut items, refuse, null_acc, saturated } = task;
+        let Task { label, items, refuse, null_acc, saturated } = task;
         let Some(first) = items.first() else { return Ok(()) };
         let mut rep = TaskReport {
             task: label,
@@ -257,9 +258,10 @@ impl<W: std::io::Write> Run<'_, W> {
             let name = label.map_or("the stream (one task)".to_owned(), |k| format!("task {k}"));
             eprintln!("zupt: {}:{line}: {name} skipped: {why}", self.input);
             rep.skipped = Some(why);
-            for it in &mut items {
+            for mut it in items {
                 null_fields(&mut it.rec);
                 self.out.write(&it.rec)?;
+                self.spent.push(it.rec);
             }
             self.report.skipped_tasks.push(label);
             self.report.tasks.push(rep);
@@ -286,12 +288,12 @@ impl<W: std::io::Write> Run<'_, W> {
         rep.pos_ddi_end = pos_ddi.last().copied();
         rep.pos_zupt_end = pos_zupt.last().copied();
         for (i, mut it) in items.into_iter().enumerate() {
-            let b = &mut self.buf;
-            set_array(&mut it.rec, schema::VEL_DDI, &vel_ddi[i], b);
-            set_array(&mut it.rec, schema::POS_DDI, &pos_ddi[i], b);
-            set_array(&mut it.rec, schema::VEL_ZUPT, &z.vel[i], b);
-            set_array(&mut it.rec, schema::POS_ZUPT, &pos_zupt[i], b);
+            set_array(&mut it.rec, schema::VEL_DDI, &vel_ddi[i]);
+            set_array(&mut it.rec, schema::POS_DDI, &pos_ddi[i]);
+            set_array(&mut it.rec, schema::VEL_ZUPT, &z.vel[i]);
+            set_array(&mut it.rec, schema::POS_ZUPT, &pos_zupt[i]);
             self.out.write(&it.rec)?;
+            self.spent.push(it.rec);
         }
         self.report.tasks.push(rep);
         Ok(())
@@ -327,7 +329,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         },
         seen: Vec::new(),
         use_detector: false,
-        buf: Vec::with_capacity(128),
+        spent: Vec::new(),
     };
     let mut tasks_mode: Option<bool> = None;
     let mut cur: Option<Task> = None;
@@ -363,6 +365,9 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             if let Some(c) = cur.take() {
                 last_len = c.items.len();
                 run.flush_task(c)?;
+                for r in run.spent.drain(..) {
+                    reader.recycle(r);
+                }
             }
             if let Some(l) = label {
                 if let Some(k) = l {
@@ -388,6 +393,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             null_fields(&mut rec);
             run.report.records_outside_tasks += 1;
             run.out.write(&rec)?;
+            reader.recycle(rec);
             continue;
         };
         let gap = rec.bool_opt(schema::GAP).map_err(at)?.unwrap_or(false);
