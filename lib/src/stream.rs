@@ -406,8 +406,24 @@ mod scan {
     #[derive(Default)]
     struct Layout {
         text: Vec<u8>,
-        /// End of each key in `text`, its tag and its bit.
-        keys: Vec<(usize, u32, u64)>,
+        keys: Vec<Known>,
+    }
+
+    struct Known {
+        /// End of the key in [`Layout::text`].
+        end: usize,
+        tag: u32,
+        bit: u64,
+        /// `"key"` as a little-endian word and the mask of its bytes, when it fits in eight
+        /// (`t`, `acc`, `gyr`, `task`, …); mask 0 otherwise.
+        word: u64,
+        mask: u64,
+    }
+
+    fn word(chunk: &[u8]) -> u64 {
+        let mut w = [0u8; 8];
+        w[..chunk.len().min(8)].copy_from_slice(&chunk[..chunk.len().min(8)]);
+        u64::from_le_bytes(w)
     }
 
     impl Layout {
@@ -416,21 +432,34 @@ mod scan {
         /// (the stored key has no quote, backslash or control byte) with the same range.
         #[inline]
         fn matches(&self, n: usize, b: &[u8], i: usize) -> Option<(usize, usize, u32, u64)> {
-            let &(end, tag, bit) = self.keys.get(n)?;
-            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.0);
-            let key = self.text.get(start..end)?;
-            let (k0, k1) = (i + 1, i + 1 + key.len());
-            (b.get(i) == Some(&b'"') && b.get(k0..k1) == Some(key) && b.get(k1) == Some(&b'"'))
-                .then_some((k0, k1, tag, bit))
+            let k = self.keys.get(n)?;
+            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.end);
+            let len = k.end - start;
+            let (k0, k1) = (i + 1, i + 1 + len);
+            let same = match b.get(i..i + 8) {
+                Some(chunk) if k.mask != 0 => word(chunk) & k.mask == k.word,
+                _ => {
+                    b.get(i) == Some(&b'"')
+                        && b.get(k0..k1) == self.text.get(start..k.end)
+                        && b.get(k1) == Some(&b'"')
+                }
+            };
+            same.then_some((k0, k1, k.tag, k.bit))
         }
 
         /// Key `n` of this line is `key`: keys `n..` of the last line are forgotten.
         fn set(&mut self, n: usize, key: &[u8], tag: u32, bit: u64) {
-            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.0);
+            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.end);
             self.keys.truncate(n);
             self.text.truncate(start);
             self.text.extend_from_slice(key);
-            self.keys.push((self.text.len(), tag, bit));
+            let (word, mask) = if key.len() + 2 <= 8 {
+                let quoted = [&b"\""[..], key, b"\""].concat();
+                (self::word(&quoted), u64::MAX >> (8 * (8 - quoted.len())))
+            } else {
+                (0, 0)
+            };
+            self.keys.push(Known { end: self.text.len(), tag, bit, word, mask });
         }
     }
 
