@@ -8,6 +8,7 @@ pub mod cli;
 pub mod error;
 pub mod filter;
 pub mod median;
+pub mod number;
 pub mod rot;
 pub mod schema;
 pub mod spill;

@@ -538,16 +538,14 @@ mod scan {
 /// JSON whitespace (inside arrays of numbers).
 const WS: &[char] = &[' ', '\t', '\n', '\r'];
 
-/// A JSON number token (already validated as JSON) as `f64`, when finite. `str::parse`
-/// rounds correctly, as serde_json with `float_roundtrip` does, and an integer token gives
+/// A JSON number token (already validated as JSON) as `f64`, when finite. [`crate::number`]
+/// gives the bits of `str::parse`, which rounds correctly as serde_json with `float_roundtrip`
+/// does, and an integer token gives
 /// the same value as serde_json's integer-then-`as f64` path (exactly representable, or
 /// rounded to nearest either way); a non-finite result (out of range) goes to serde_json
 /// for its error message.
 fn num(raw: &str) -> Option<f64> {
-    match raw.as_bytes().first() {
-        Some(b'-' | b'0'..=b'9') => raw.parse::<f64>().ok().filter(|x| x.is_finite()),
-        _ => None,
-    }
+    crate::number::parse(raw)
 }
 
 /// `[n,n,…]` of exactly `N` JSON numbers.

@@ -316,7 +316,7 @@ fn three_numbers(b: &[u8], i: &mut usize) -> Option<[f64; 3]> {
     let mut v = [0.0; 3];
     for (k, x) in v.iter_mut().enumerate() {
         skip_ws(b, i);
-        *x = json_number(b, i)?;
+        *x = crate::number::json_number(b, i)?;
         skip_ws(b, i);
         let want = if k < 2 { b',' } else { b']' };
         if b.get(*i) != Some(&want) {
@@ -341,7 +341,7 @@ fn skip_flat_array(b: &[u8], i: &mut usize) -> Option<()> {
         {
             *i += w.len();
         } else {
-            json_number(b, i)?;
+            crate::number::json_number(b, i)?;
         }
         skip_ws(b, i);
         match b.get(*i) {
@@ -356,96 +356,6 @@ fn skip_flat_array(b: &[u8], i: &mut usize) -> Option<()> {
 }
 
 /// Exact powers of ten as `f64` (10²² is the largest that is exact).
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
-    1e19, 1e20, 1e21, 1e22,
-];
-
-/// Advance over a number in JSON syntax, `-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?`,
-/// and return its value (finite, else `None`), correctly rounded like `str::parse::<f64>`:
-/// when the decimal digits form an integer `m ≤ 2⁵³` and the power of ten `|e| ≤ 22`, both
-/// `m` and `10^e` are exact doubles and one IEEE multiplication or division rounds the
-/// exact value once (Clinger's fast path, the first step of Rust's own `dec2flt`); any
-/// other number goes through `str::parse`.
-fn json_number(s: &[u8], i: &mut usize) -> Option<f64> {
-    let start = *i;
-    let mut p = start;
-    let mut m: u64 = 0;
-    let mut nd = 0usize; // digits in m (a leading 0 adds nothing); more than 19 = slow path
-    let neg = s.get(p) == Some(&b'-');
-    p += usize::from(neg);
-    match s.get(p) {
-        Some(b'0') => p += 1,
-        Some(b'1'..=b'9') => {
-            while let Some(&c) = s.get(p) {
-                let d = c.wrapping_sub(b'0');
-                if d > 9 {
-                    break;
-                }
-                if nd < 19 {
-                    m = m * 10 + u64::from(d);
-                }
-                nd += 1;
-                p += 1;
-            }
-        }
-        _ => return None,
-    }
-    let mut frac = 0i64;
-    if s.get(p) == Some(&b'.') {
-        p += 1;
-        let p0 = p;
-        while let Some(&c) = s.get(p) {
-            let d = c.wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            if nd < 19 {
-                m = m * 10 + u64::from(d);
-                frac += 1;
-            }
-            nd += 1;
-            p += 1;
-        }
-        if p == p0 {
-            return None;
-        }
-    }
-    let mut exp = 0i64;
-    if matches!(s.get(p), Some(b'e' | b'E')) {
-        p += 1;
-        let eneg = s.get(p) == Some(&b'-');
-        if matches!(s.get(p), Some(b'+' | b'-')) {
-            p += 1;
-        }
-        let p0 = p;
-        while let Some(&c) = s.get(p) {
-            let d = c.wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            exp = (exp * 10 + i64::from(d)).min(1 << 40);
-            p += 1;
-        }
-        if p == p0 {
-            return None;
-        }
-        if eneg {
-            exp = -exp;
-        }
-    }
-    *i = p;
-    let e10 = exp - frac;
-    let v = if nd <= 19 && m <= 1 << 53 && (-22..=22).contains(&e10) {
-        let x = m as f64;
-        let x = if e10 >= 0 { x * POW10[e10 as usize] } else { x / POW10[(-e10) as usize] };
-        if neg { -x } else { x }
-    } else {
-        std::str::from_utf8(s.get(start..p)?).ok()?.parse::<f64>().ok()?
-    };
-    v.is_finite().then_some(v)
-}
-
 fn parse_markers_serde(raw: &str, names: &[String]) -> std::result::Result<Vec<MarkerSeen>, String> {
     use serde::de::{DeserializeSeed, Deserializer, IgnoredAny, MapAccess, Visitor};
     struct KeyIdx<'a>(&'a [String]);
@@ -1009,73 +919,6 @@ mod tests {
             }
         }
         assert!(parse_markers_flat(r#"{"O":[1,2,3],"X":null,"Y":[4,5,6],"A":[7,8,9]}"#, &names).is_some());
-    }
-
-    #[test]
-    fn marker_numbers_have_the_bits_of_str_parse() {
-        let mut cases: Vec<String> = [
-            "0",
-            "-0",
-            "0.0",
-            "-0.0",
-            "1",
-            "-1",
-            "0.1",
-            "0.2635933",
-            "-0.00785",
-            "9007199254740992",
-            "9007199254740993",
-            "9007199254740993.0",
-            "123456789012345678901234",
-            "1e22",
-            "1e23",
-            "1.5e-22",
-            "4.9e-324",
-            "2.2250738585072014e-308",
-            "1.7976931348623157e308",
-            "0.30000000000000004",
-            "123.456e-5",
-            "1E+2",
-            "1e-0",
-            "0.0000000000000000000000001",
-            "12345678901234567890",
-            "1234567890123456789",
-            "0.1234567890123456789012",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let mut seed = 7u64;
-        for _ in 0..20000 {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let digits = 1 + (seed >> 60) as usize;
-            let int = (seed >> 8) % 10u64.pow(digits.min(12) as u32);
-            let point = (seed >> 33) % (digits as u64 + 2);
-            let e = ((seed >> 40) % 61) as i64 - 30;
-            let mut t = int.to_string();
-            if point > 0 && (point as usize) < t.len() {
-                t.insert(t.len() - point as usize, '.');
-            }
-            if seed & 1 == 1 {
-                t.push_str(&format!("e{e}"));
-            }
-            if seed & 2 == 2 {
-                t.insert(0, '-');
-            }
-            cases.push(t);
-        }
-        for c in &cases {
-            let mut i = 0;
-            let got = json_number(c.as_bytes(), &mut i);
-            let want = c.parse::<f64>().ok().filter(|x| x.is_finite());
-            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{c}");
-            assert_eq!(i, c.len(), "{c}");
-        }
-        for bad in ["", "-", "01x", ".5", "1.", "1e", "1e+", "+1", "1e999"] {
-            let mut i = 0;
-            let r = json_number(bad.as_bytes(), &mut i);
-            assert!(r.is_none() || i < bad.len(), "{bad}");
-        }
     }
 
     #[test]
