@@ -174,8 +174,8 @@ impl<R: BufRead> Lines<R> {
     pub fn next_line(&mut self) -> Result<Option<&[u8]>> {
         loop {
             self.buf.clear();
-            let n =
-                self.src.read_until(b'\n', &mut self.buf).map_err(|e| Error::io(self.name.clone(), &e))?;
+            let n = crate::stream::read_line(&mut self.src, &mut self.buf, usize::MAX)
+                .map_err(|e| Error::io(self.name.clone(), &e))?;
             if n == 0 {
                 return Ok(None);
             }
