@@ -397,9 +397,6 @@ mod scan {
         }
     }
 
-    /// Fields of a one-line JSON object, and whether it is compact (no whitespace between
-    /// its top-level tokens). `None`: let serde_json parse it.
-    /// The second value is the key filter of the fields ([`super::key_bit`]).
     /// The keys of the last line scanned on this thread, in order, with their
     /// [`super::key_tag`] and [`super::key_bit`]: the records of a stream share their
     /// layout, so a key is most often checked with one comparison instead of a byte loop.
@@ -427,13 +424,18 @@ mod scan {
     }
 
     impl Layout {
+        /// Where key `n` starts in `text`.
+        fn start(&self, n: usize) -> usize {
+            n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.end)
+        }
+
         /// Key `n` of the last line when the line's bytes at `i` are that key, quoted:
         /// the key's range, tag and bit. Those bytes are a string [`S::string`] accepts
         /// (the stored key has no quote, backslash or control byte) with the same range.
         #[inline]
         fn matches(&self, n: usize, b: &[u8], i: usize) -> Option<(usize, usize, u32, u64)> {
             let k = self.keys.get(n)?;
-            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.end);
+            let start = self.start(n);
             let len = k.end - start;
             let (k0, k1) = (i + 1, i + 1 + len);
             let same = match b.get(i..i + 8) {
@@ -449,7 +451,7 @@ mod scan {
 
         /// Key `n` of this line is `key`: keys `n..` of the last line are forgotten.
         fn set(&mut self, n: usize, key: &[u8], tag: u32, bit: u64) {
-            let start = n.checked_sub(1).and_then(|m| self.keys.get(m)).map_or(0, |k| k.end);
+            let start = self.start(n);
             self.keys.truncate(n);
             self.text.truncate(start);
             self.text.extend_from_slice(key);
@@ -467,6 +469,9 @@ mod scan {
         static LAYOUT: std::cell::RefCell<Layout> = std::cell::RefCell::new(Layout::default());
     }
 
+    /// Fields of a one-line JSON object, and whether it is compact (no whitespace between
+    /// its top-level tokens). `None`: let serde_json parse it.
+    /// The second value is the key filter of the fields ([`super::key_bit`]).
     pub(super) fn object(line: &str, fields: &mut Vec<Field>) -> Option<(bool, u64)> {
         LAYOUT.with_borrow_mut(|layout| object_with(line, fields, layout))
     }
@@ -539,11 +544,10 @@ mod scan {
 const WS: &[char] = &[' ', '\t', '\n', '\r'];
 
 /// A JSON number token (already validated as JSON) as `f64`, when finite. [`crate::number`]
-/// gives the bits of `str::parse`, which rounds correctly as serde_json with `float_roundtrip`
-/// does, and an integer token gives
-/// the same value as serde_json's integer-then-`as f64` path (exactly representable, or
-/// rounded to nearest either way); a non-finite result (out of range) goes to serde_json
-/// for its error message.
+/// gives the bits of `str::parse`, which rounds correctly as serde_json with
+/// `float_roundtrip` does, and an integer token gives the same value as serde_json's
+/// integer-then-`as f64` path (exactly representable, or rounded to nearest either way); a
+/// non-finite result (out of range) goes to serde_json for its error message.
 fn num(raw: &str) -> Option<f64> {
     crate::number::parse(raw)
 }
@@ -583,12 +587,18 @@ impl Record {
     /// [`Record::parse`] of `line` into the buffers of `spare`, a record no longer needed
     /// (a tool that reads lines itself then allocates nothing per record).
     pub fn reparse(spare: Record, line: &str) -> std::result::Result<Record, String> {
-        let Record { line: mut text, mut fields, mut own, .. } = spare;
-        text.clear();
+        let (mut text, fields, own) = spare.into_buffers();
         text.push_str(line);
+        Self::parse_with(text, fields, own)
+    }
+
+    /// The record's line, fields and set values, emptied, for another record to use.
+    fn into_buffers(self) -> (String, Vec<Field>, Vec<u8>) {
+        let Record { mut line, mut fields, mut own, .. } = self;
+        line.clear();
         fields.clear();
         own.clear();
-        Self::parse_with(text, fields, own)
+        (line, fields, own)
     }
 
     /// [`Record::parse`] into the (empty) buffers of a record no longer needed.
@@ -1156,12 +1166,9 @@ impl<R: BufRead> Reader<R> {
             // The line moves into the record; the next one is read into a fresh buffer, or
             // into the line of a record given back (whose other buffers the new one gets).
             let (next, fields, own) = match self.spare.pop() {
-                Some(Record { line, mut fields, mut own, .. }) => {
-                    let mut b = line.into_bytes();
-                    b.clear();
-                    fields.clear();
-                    own.clear();
-                    (b, fields, own)
+                Some(r) => {
+                    let (line, fields, own) = r.into_buffers();
+                    (line.into_bytes(), fields, own)
                 }
                 None => (Vec::with_capacity(n + 256), Vec::with_capacity(16), Vec::new()),
             };
