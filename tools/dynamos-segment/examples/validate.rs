@@ -2,34 +2,36 @@
 //!
 //! `cargo run --release -p dynamos-segment --example validate -- DIR [--merge-rule code]
 //! [--threshold otsu] [--json OUT]`: every `DIR/sNN_tM/` (or DIR itself) is segmented with
-//! `--tasks K` and scored (see `imutraj::segment::validate`); prints the cohort summary.
+//! `--tasks K` and scored (see `imutraj_segment::validate`); prints the cohort summary.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use imutraj::segment::Params;
-use imutraj::segment::validate::{recordings, score_recording, summarise};
+use imutraj_segment::Params;
+use imutraj_segment::validate::{recordings, score_recording, summarise};
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
     let mut dir = None;
     let mut json = None;
     let mut params = Params::default();
-    imutraj::cli::run("validate", || {
+    imutraj_core::cli::run("validate", || {
         while let Some(a) = args.next() {
-            let mut val = || args.next().ok_or_else(|| imutraj::Error::usage(format!("{a} needs a value")));
+            let mut val =
+                || args.next().ok_or_else(|| imutraj_core::Error::usage(format!("{a} needs a value")));
             match a.as_str() {
-                "--merge-rule" => params.post.rule = val()?.parse().map_err(imutraj::Error::usage)?,
-                "--threshold" => params.threshold = val()?.parse().map_err(imutraj::Error::usage)?,
+                "--merge-rule" => params.post.rule = val()?.parse().map_err(imutraj_core::Error::usage)?,
+                "--threshold" => params.threshold = val()?.parse().map_err(imutraj_core::Error::usage)?,
                 "--refine" => {
-                    params.refine = Some(val()?.parse().map_err(|_| imutraj::Error::usage("--refine F"))?)
+                    params.refine =
+                        Some(val()?.parse().map_err(|_| imutraj_core::Error::usage("--refine F"))?)
                 }
                 "--json" => json = Some(PathBuf::from(val()?)),
                 _ => dir = Some(PathBuf::from(a)),
             }
         }
         let dir = dir.ok_or_else(|| {
-            imutraj::Error::usage("usage: validate DIR [--merge-rule R] [--threshold T] [--json OUT]")
+            imutraj_core::Error::usage("usage: validate DIR [--merge-rule R] [--threshold T] [--json OUT]")
         })?;
         let mut scores = Vec::new();
         for rec in recordings(&dir)? {
@@ -49,7 +51,7 @@ fn main() -> ExitCode {
         let sum = summarise(&scores);
         println!("{}", serde_json::to_string_pretty(&sum).unwrap_or_default());
         if let Some(p) = json {
-            imutraj::cli::write_json(&p, &serde_json::json!({"summary": sum, "recordings": scores}))?;
+            imutraj_core::cli::write_json(&p, &serde_json::json!({"summary": sum, "recordings": scores}))?;
         }
         Ok(())
     })

@@ -4,10 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use imutraj::segment::Params;
-use imutraj::segment::dynamos::Threshold;
-use imutraj::segment::postprocess::{MergeRule, PostParams};
-use imutraj::segment::tool::{self, Options};
+use imutraj_segment::Params;
+use imutraj_segment::dynamos::Threshold;
+use imutraj_segment::postprocess::{MergeRule, PostParams};
+use imutraj_segment::tool::{self, Options};
 
 /// Segment a wrist IMU stream into movements (DynAMoS, Dotti et al. 2024), drinking tasks
 /// and their four phases (thesis §3.3). Reads the whole recording, writes every record back
@@ -74,5 +74,5 @@ fn main() -> ExitCode {
         },
         report: a.report,
     };
-    imutraj::cli::run("dynamos-segment", || tool::run(a.input.as_deref(), &opts))
+    imutraj_core::cli::run("dynamos-segment", || tool::run(a.input.as_deref(), &opts))
 }

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use imutraj::calib::AccBias;
-use imutraj::calib::tools::{self, ApplyArgs, FitArgs, Method};
+use imutraj_calib::AccBias;
+use imutraj_calib::tools::{self, ApplyArgs, FitArgs, Method};
 
 /// Calibrate an IMU: fit a calibration from a calibration session, apply it to a stream
 /// (NDJSON, SI units; see docs/imu-calibrate.md)
@@ -83,7 +83,7 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    imutraj::cli::run("imu-calibrate", || match args.cmd {
+    imutraj_core::cli::run("imu-calibrate", || match args.cmd {
         Cmd::Fit { input, method, regions, angle, rate, acc_bias, out } => tools::fit(&FitArgs {
             input,
             method: match method {

@@ -53,8 +53,8 @@ struct Args {
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    imutraj::cli::run("imu-import", || {
-        let o = imutraj::import::ImuOptions {
+    imutraj_core::cli::run("imu-import", || {
+        let o = imutraj_import::ImuOptions {
             file: a.file,
             format: a.format,
             columns: a.columns,
@@ -67,6 +67,6 @@ fn main() -> ExitCode {
             regions: a.regions,
             sensor: a.sensor,
         };
-        imutraj::import::imu_import(&o, &mut imutraj::cli::stdout_writer())
+        imutraj_import::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use imutraj::sim;
+use imutraj_sim as sim;
 
 /// Simulate a wrist IMU, a Vicon marker cluster and the ground truth, for the calibration,
 /// workbench and reach-to-grasp protocols (or from real mocap). Each recording is written as
@@ -129,7 +129,7 @@ fn common(c: &CommonArgs) -> sim::Common {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    imutraj::cli::run("imu-sim", || {
+    imutraj_core::cli::run("imu-sim", || {
         let (what, c, s) = match &cli.cmd {
             Cmd::Calib { common: a, angle } => {
                 let c = common(a);

@@ -29,8 +29,8 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    imutraj::cli::run("imutraj-stream", || match args.cmd {
-        Cmd::Cat { input } => imutraj::stream::tools::cat(input.as_deref()),
-        Cmd::Count { input } => imutraj::stream::tools::count(input.as_deref()),
+    imutraj_core::cli::run("imutraj-stream", || match args.cmd {
+        Cmd::Cat { input } => imutraj_core::stream::tools::cat(input.as_deref()),
+        Cmd::Count { input } => imutraj_core::stream::tools::count(input.as_deref()),
     })
 }

@@ -37,8 +37,8 @@ struct Args {
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    imutraj::cli::run("mocap-import", || {
-        let o = imutraj::import::MocapOptions {
+    imutraj_core::cli::run("mocap-import", || {
+        let o = imutraj_import::MocapOptions {
             file: a.file,
             format: a.format,
             markers: a.markers,
@@ -46,6 +46,6 @@ fn main() -> ExitCode {
             units: a.units,
             rate: a.rate,
         };
-        imutraj::import::mocap_import(&o, &mut imutraj::cli::stdout_writer())
+        imutraj_import::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
-use imutraj::orient::fixed::FixedOptions;
-use imutraj::orient::{Gravity, Options};
+use imutraj_orient::fixed::FixedOptions;
+use imutraj_orient::{Gravity, Options};
 
 /// Orientation of the sensor in each task's frame (`q`), the acceleration in that frame
 /// with gravity removed (`acc_free`) and, when the stream carries the mocap pose, the
@@ -38,7 +38,7 @@ struct Args {
     #[arg(long, value_enum, default_value_t = GravityArg::Mean)]
     gravity: GravityArg,
     /// Gravity for `--gravity model`, m/s².
-    #[arg(long, default_value_t = imutraj::schema::G)]
+    #[arg(long, default_value_t = imutraj_core::schema::G)]
     g: f64,
     /// Static threshold on the angular velocity norm, rad/s.
     #[arg(long, default_value_t = 0.1)]
@@ -73,7 +73,7 @@ fn main() -> ExitCode {
     let a = Args::parse();
     if let Some(window_s) = a.fixed_frame {
         let opt = FixedOptions { window_s, static_gyr: a.static_gyr, report: a.report };
-        return imutraj::cli::run("orient", || imutraj::orient::fixed::run(a.input.as_deref(), &opt));
+        return imutraj_core::cli::run("orient", || imutraj_orient::fixed::run(a.input.as_deref(), &opt));
     }
     let opt = Options {
         beta: a.beta,
@@ -91,5 +91,5 @@ fn main() -> ExitCode {
         allow_saturated: a.allow_saturated,
         report: a.report,
     };
-    imutraj::cli::run("orient", || imutraj::orient::run(a.input.as_deref(), &opt))
+    imutraj_core::cli::run("orient", || imutraj_orient::run(a.input.as_deref(), &opt))
 }

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use imutraj::score::aggregate::By;
-use imutraj::score::errors::Method;
-use imutraj::score::plot::{self, boxplot::BoxMetric, task::TaskSelect, task::check_out};
-use imutraj::score::slides::{AutoFrom, SlideOptions};
-use imutraj::score::table::Metric;
-use imutraj::score::tool::{self, Format, ScoreArgs};
+use imutraj_plot::{self as plot, boxplot::BoxMetric, task::TaskSelect, task::check_out};
+use imutraj_score::aggregate::By;
+use imutraj_score::errors::Method;
+use imutraj_score::slides::{AutoFrom, SlideOptions};
+use imutraj_score::table::Metric;
+use imutraj_score::tool::{self, Format, ScoreArgs};
 
 /// Score estimated trajectories against a reference, per task, axis and method.
 ///
@@ -98,17 +98,17 @@ struct SegmentsFlags {
     inputs: Vec<PathBuf>,
 }
 
-fn segments(s: SegmentsFlags) -> imutraj::error::Result<()> {
-    use imutraj::score::segments::{SegmentOptions, compare, markdown};
+fn segments(s: SegmentsFlags) -> imutraj_core::error::Result<()> {
+    use imutraj_score::segments::{SegmentOptions, compare, markdown};
     if s.truth.len() != s.inputs.len() {
-        return Err(imutraj::error::Error::usage(format!(
+        return Err(imutraj_core::error::Error::usage(format!(
             "{} inputs but {} --truth files: give one truth per input",
             s.inputs.len(),
             s.truth.len()
         )));
     }
     if !s.clock.is_empty() && s.clock.len() != s.inputs.len() {
-        return Err(imutraj::error::Error::usage("give one --clock per input, or none"));
+        return Err(imutraj_core::error::Error::usage("give one --clock per input, or none"));
     }
     let mut out = Vec::new();
     for (i, (input, truth)) in s.inputs.iter().zip(&s.truth).enumerate() {
@@ -121,7 +121,7 @@ fn segments(s: SegmentsFlags) -> imutraj::error::Result<()> {
         let name = s.name.get(i).cloned().unwrap_or_else(|| input.display().to_string());
         out.push((name, compare(Some(input), &opt)?));
     }
-    let mut w = imutraj::cli::stdout_writer();
+    let mut w = imutraj_core::cli::stdout_writer();
     match s.format {
         FormatArg::Table => {
             use std::io::Write;
@@ -129,7 +129,7 @@ fn segments(s: SegmentsFlags) -> imutraj::error::Result<()> {
             w.flush()?;
             std::io::stdout()
                 .write_all(text.as_bytes())
-                .map_err(|e| imutraj::error::Error::io("<stdout>", &e))?;
+                .map_err(|e| imutraj_core::error::Error::io("<stdout>", &e))?;
         }
         FormatArg::Ndjson => {
             for (_, r) in &out {
@@ -319,15 +319,15 @@ fn format(f: FormatArg) -> Format {
     }
 }
 
-fn methods(est: &[String]) -> imutraj::Result<Vec<Method>> {
-    est.iter().map(|e| Method::parse(e).map_err(imutraj::Error::usage)).collect()
+fn methods(est: &[String]) -> imutraj_core::Result<Vec<Method>> {
+    est.iter().map(|e| Method::parse(e).map_err(imutraj_core::Error::usage)).collect()
 }
 
 fn select(t: &TaskArgs) -> TaskSelect {
     TaskSelect { subject: t.subject.clone(), trial: t.trial.clone(), task: t.task }
 }
 
-fn plot(p: PlotCmd) -> imutraj::Result<()> {
+fn plot(p: PlotCmd) -> imutraj_core::Result<()> {
     match p {
         PlotCmd::Task { task, reference, est } => {
             check_out(&task.out)?;
@@ -378,7 +378,7 @@ fn plot(p: PlotCmd) -> imutraj::Result<()> {
     }
 }
 
-fn slide_plot(s: SlidePlotArgs, error: bool) -> imutraj::Result<()> {
+fn slide_plot(s: SlidePlotArgs, error: bool) -> imutraj_core::Result<()> {
     check_out(&s.out)?;
     plot::slides::plot_slides(
         &s.inputs,
@@ -395,7 +395,7 @@ fn slide_plot(s: SlidePlotArgs, error: bool) -> imutraj::Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    imutraj::cli::run("score", || match cli.cmd {
+    imutraj_core::cli::run("score", || match cli.cmd {
         Some(Cmd::Slides(s)) => tool::slides(
             &s.inputs,
             &SlideOptions {

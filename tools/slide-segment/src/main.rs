@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use imutraj::segment::slides::{Point, SlideParams};
-use imutraj::segment::slides_tool::{self, SlideOptions};
+use imutraj_segment::slides::{Point, SlideParams};
+use imutraj_segment::slides_tool::{self, SlideOptions};
 
 /// Find the slides of a workbench run by template matching (thesis §2.3.3): the collision
 /// peaks of the acceleration norm, a template averaged from ±1 s around them, a start and
@@ -74,7 +74,7 @@ fn main() -> ExitCode {
         template: a.template,
         report: a.report,
     };
-    imutraj::cli::run("slide-segment", || {
+    imutraj_core::cli::run("slide-segment", || {
         opt.params.check()?;
         slides_tool::run(a.input.as_deref(), &opt)
     })

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args as ClapArgs, Parser, Subcommand, ValueEnum};
-use imutraj::trajopt::costs::{Ends, Kind, Norm, Term};
-use imutraj::trajopt::model::Model;
-use imutraj::trajopt::{self, Config, Solver, Weighting, harness};
+use imutraj_trajopt::costs::{Ends, Kind, Norm, Term};
+use imutraj_trajopt::model::Model;
+use imutraj_trajopt::{self as trajopt, Config, Solver, Weighting, harness};
 
 /// Refine the ZUPT trajectory of every drinking task: minimum-jerk reference from three body
 /// measurements, then an exact (or L-BFGS) minimisation of symmetry, smoothness and distance
@@ -228,7 +228,7 @@ enum ShapeArg {
     Creeping,
 }
 
-fn config(a: &RunArgs) -> Result<Config, imutraj::Error> {
+fn config(a: &RunArgs) -> Result<Config, imutraj_core::Error> {
     let w = [
         (Kind::Symmetry, a.w_symmetry, TermArg::Symmetry),
         (Kind::CoupledSymmetry, a.w_coupled_symmetry, TermArg::CoupledSymmetry),
@@ -242,7 +242,7 @@ fn config(a: &RunArgs) -> Result<Config, imutraj::Error> {
     let mut terms = Vec::new();
     for (kind, weight, arg) in w {
         if !(weight.is_finite() && weight >= 0.0) {
-            return Err(imutraj::Error::usage(format!(
+            return Err(imutraj_core::Error::usage(format!(
                 "--w-{} must be a finite number ≥ 0",
                 kind.name().replace('_', "-")
             )));
@@ -268,10 +268,10 @@ fn config(a: &RunArgs) -> Result<Config, imutraj::Error> {
     };
     cfg.lbfgs.max_iters = a.max_iters;
     if !(a.drift_scale.is_finite() && a.drift_scale >= 0.0) {
-        return Err(imutraj::Error::usage("--drift-scale must be a finite number ≥ 0"));
+        return Err(imutraj_core::Error::usage("--drift-scale must be a finite number ≥ 0"));
     }
     if a.drift_scale > 0.0 && a.weighting == WeightingArg::Model {
-        return Err(imutraj::Error::usage(
+        return Err(imutraj_core::Error::usage(
             "--drift-scale weights a fixed tie; it needs --weighting fixed (the error model estimates the drift itself)",
         ));
     }
@@ -287,7 +287,7 @@ fn config(a: &RunArgs) -> Result<Config, imutraj::Error> {
                 ("--zupt-gain", a.zupt_gain),
             ] {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(imutraj::Error::usage(format!("{name} must be a finite number > 0")));
+                    return Err(imutraj_core::Error::usage(format!("{name} must be a finite number > 0")));
                 }
             }
             Weighting::Model(Model {
@@ -315,12 +315,14 @@ fn noise(scale: f64, dedrift: bool) -> harness::Noise {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    imutraj::cli::run("trajopt", || match args.cmd {
+    imutraj_core::cli::run("trajopt", || match args.cmd {
         None => {
             let a = &args.run;
             let cfg = config(a)?;
-            let subject =
-                a.subject.as_deref().ok_or_else(|| imutraj::Error::usage("--subject FILE is required"))?;
+            let subject = a
+                .subject
+                .as_deref()
+                .ok_or_else(|| imutraj_core::Error::usage("--subject FILE is required"))?;
             trajopt::run(a.input.as_deref(), subject, &cfg, a.report.as_deref())
         }
         Some(Cmd::Costs { input, a, b, subject, norm }) => trajopt::costs_mode(
@@ -369,12 +371,12 @@ fn main() -> ExitCode {
             print!("{}", harness::format_table(&t));
             println!("tasks scored: {}, skipped: {}", t.tasks, t.skipped);
             if let Some(p) = json {
-                imutraj::cli::write_json(&p, &t)?;
+                imutraj_core::cli::write_json(&p, &t)?;
             }
             if let Some(best) = require_best {
                 let v = harness::violations(&t, &best);
                 if !v.is_empty() {
-                    return Err(imutraj::Error::data(format!(
+                    return Err(imutraj_core::Error::data(format!(
                         "{} is not best everywhere:\n{}",
                         best,
                         v.join("\n")

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use imutraj::align::Options;
+use imutraj_align::Options;
 
 /// Align an IMU stream (stdin) with optical motion capture: delay and clock drift from the
 /// cross-correlation of the angular-rate norms, then one record per mocap frame inside the
@@ -59,12 +59,12 @@ struct Args {
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    imutraj::cli::run("vicon-align", || {
+    imutraj_core::cli::run("vicon-align", || {
         let [o, x, y]: [String; 3] = a
             .cluster
             .clone()
             .try_into()
-            .map_err(|_| imutraj::Error::usage("--cluster needs three marker names O,X,Y"))?;
+            .map_err(|_| imutraj_core::Error::usage("--cluster needs three marker names O,X,Y"))?;
         let opts = Options {
             mocap: a.mocap,
             report: a.report,
@@ -80,6 +80,6 @@ fn main() -> ExitCode {
             max_second: a.max_second,
             gap_factor: a.gap_factor,
         };
-        imutraj::align::run(&opts, a.input.as_deref())
+        imutraj_align::run(&opts, a.input.as_deref())
     })
 }

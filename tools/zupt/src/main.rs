@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, ValueEnum};
-use imutraj::zupt::detectors::{Detector, Params};
-use imutraj::zupt::{Options, ZvSource};
+use imutraj_zupt::detectors::{Detector, Params};
+use imutraj_zupt::{Options, ZvSource};
 
 /// Integrate `acc_free` (from orient) over each task: `vel_ddi`, `pos_ddi` by direct
 /// double integration (cumulative trapezoid, like MATLAB cumtrapz) and `vel_zupt`,
@@ -43,7 +43,7 @@ struct Args {
     #[arg(long, default_value_t = 0.01)]
     sigma_g: f64,
     /// Gravity for the SHOE and MAG detectors, m/s².
-    #[arg(long, default_value_t = imutraj::schema::G)]
+    #[arg(long, default_value_t = imutraj_core::schema::G)]
     g: f64,
     /// A time step longer than this counts as a gap (like `gap: true`), s.
     #[arg(long, default_value_t = 0.25)]
@@ -98,5 +98,5 @@ fn main() -> ExitCode {
         allow_saturated: a.allow_saturated,
         report: a.report,
     };
-    imutraj::cli::run("zupt", || imutraj::zupt::run(a.input.as_deref(), &opt))
+    imutraj_core::cli::run("zupt", || imutraj_zupt::run(a.input.as_deref(), &opt))
 }

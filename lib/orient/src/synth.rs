@@ -1,0 +1,96 @@
+//! Test-only generator of a known motion: an upright-ish sensor with a fixed attitude slides
+//! along minimum-jerk paths inside one task (two dynamic phases and a rest between), with
+//! exact accelerometer (specific force), a constant gyroscope bias and a magnetometer.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+pub const RATE: f64 = 100.0;
+pub const N: usize = 401; // 0 … 4 s
+/// Displacements of phase 1 (1.0–2.0 s) and phase 2 (2.3–3.0 s) in the task frame, m.
+pub const D1: [f64; 3] = [0.30, 0.05, 0.10];
+pub const D2: [f64; 3] = [-0.10, 0.0, -0.05];
+
+pub struct Motion {
+    pub q_lab: UnitQuaternion<f64>,
+    pub bias: Vector3<f64>,
+    /// Task-frame truth: position and acceleration per sample.
+    pub pos: Vec<Vector3<f64>>,
+    pub acc: Vec<Vector3<f64>>,
+    pub task: Vec<Option<i64>>,
+    pub phase: Vec<Option<i64>>,
+}
+
+fn mj(t: f64, t0: f64, dur: f64, d: [f64; 3]) -> (Vector3<f64>, Vector3<f64>) {
+    let d = Vector3::from(d);
+    let tau = ((t - t0) / dur).clamp(0.0, 1.0);
+    let s = 10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5);
+    let a = if (0.0..=1.0).contains(&((t - t0) / dur)) {
+        (60.0 * tau - 180.0 * tau * tau + 120.0 * tau.powi(3)) / (dur * dur)
+    } else {
+        0.0
+    };
+    (d * s, d * a)
+}
+
+pub fn motion() -> Motion {
+    let q_lab = UnitQuaternion::from_euler_angles(0.2, -0.1, 1.0);
+    let bias = Vector3::new(0.01, -0.02, 0.005);
+    let mut m = Motion { q_lab, bias, pos: vec![], acc: vec![], task: vec![], phase: vec![] };
+    for i in 0..N {
+        let t = i as f64 / RATE;
+        let (p1, a1) = mj(t, 1.0, 1.0, D1);
+        let (p2, a2) = mj(t, 2.3, 0.7, D2);
+        m.pos.push(p1 + p2);
+        m.acc.push(a1 + a2);
+        let (task, phase) = match i {
+            100..=200 => (Some(1), Some(1)),
+            201..=229 => (Some(1), Some(0)),
+            230..=300 => (Some(1), Some(2)),
+            _ => (None, None),
+        };
+        m.task.push(task);
+        m.phase.push(phase);
+    }
+    m
+}
+
+impl Motion {
+    /// Heading of the sensor x axis in the lab (task frame = lab rotated by −ψ about z).
+    pub fn psi(&self) -> f64 {
+        let x = self.q_lab * Vector3::x();
+        x[1].atan2(x[0])
+    }
+
+    /// The true attitude sensor → task frame.
+    pub fn q_task(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -self.psi()) * self.q_lab
+    }
+
+    /// NDJSON stream. `labels`: write task/phase; `g`: gravity in the specific force.
+    pub fn ndjson(&self, labels: bool, g: f64) -> String {
+        let rz = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.psi());
+        let p_lab0 = Vector3::new(0.5, -0.2, 1.0);
+        let b_lab = Vector3::new(18.0, 3.0, -42.0);
+        let mut s = String::new();
+        for i in 0..N {
+            let t = i as f64 / RATE;
+            let a_lab = rz * self.acc[i];
+            let f = self.q_lab.inverse() * (a_lab + Vector3::new(0.0, 0.0, g));
+            let w = self.bias;
+            let mg = self.q_lab.inverse() * b_lab;
+            let p = p_lab0 + rz * self.pos[i];
+            let q = imutraj_math::rot::arr(&self.q_lab);
+            let mut rec = serde_json::json!({
+                "t": t, "acc": [f[0], f[1], f[2]], "gyr": [w[0], w[1], w[2]], "mag": [mg[0], mg[1], mg[2]],
+                "ref_pos": [p[0], p[1], p[2]], "ref_q": q,
+            });
+            if labels {
+                rec["task"] = serde_json::json!(self.task[i]);
+                rec["phase"] = serde_json::json!(self.phase[i]);
+            }
+            s.push_str(&rec.to_string());
+            s.push('\n');
+        }
+        s
+    }
+}

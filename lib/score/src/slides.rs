@@ -1,0 +1,447 @@
+//! Chapter 2 (workbench cart): per-slide final displacement of the IMU estimate against the
+//! mocap displacement between the same instants, per direction, with the Lilliefors test
+//! on both distributions and the paired t-test between them (thesis §2.5, Table 2.1).
+//!
+//! A slide is the run of consecutive samples with the same non-null `movement` label. Its
+//! displacement is the norm between its first and last sample, d = ‖p(end) − p(start)‖,
+//! for the reference (mocap) and the estimate alike, so the two need not share a frame.
+//! Error e = d_IMU − d_mocap (signed); the table shows |e| in cm and |e| / d_mocap · 100.
+//!
+//! A slide is identified by the `movement` field by default (`slide_field`); the
+//! simulator's truth labels slides with `task` instead (its `movement` also counts the
+//! returns of the cart).
+//!
+//! Direction of a slide: given per input with `--direction` (one label per input, or one
+//! for all), or automatic: the axis of the largest component of the displacement with its
+//! sign (`+x`, `−x`, `+y`, `−y`, `+z`, `−z`), of the estimate by default — in chapter 2 the
+//! estimate is integrated in the sensor frame (the cart does not rotate), so its axes are
+//! the IMU's, which is what the thesis's +x, −x, +y, −y name — or of the reference
+//! (`auto_from = Ref`, lab axes, which need not be parallel to the rails).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::stats::{Lilliefors, PairedT, lillietest, mean, std, ttest_paired};
+use super::table::pm;
+use imutraj_core::cli;
+use imutraj_core::error::{Error, Result};
+
+/// One slide.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SlideRow {
+    pub row: &'static str,
+    pub input: String,
+    pub direction: String,
+    pub movement: i64,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub d_ref_m: f64,
+    pub d_est_m: f64,
+    /// d_est − d_ref, cm.
+    pub err_cm: f64,
+    /// |d_est − d_ref| / d_ref · 100; `null` when the reference did not move.
+    pub err_pct: Option<f64>,
+}
+
+/// A slide that could not be scored.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SlideSkipped {
+    pub row: &'static str,
+    pub input: String,
+    pub movement: i64,
+    pub reason: String,
+}
+
+/// Per-direction summary with the tests.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SlideSummary {
+    pub row: &'static str,
+    pub direction: String,
+    pub n: usize,
+    pub d_ref_cm_mean: Option<f64>,
+    pub d_ref_cm_std: Option<f64>,
+    pub d_est_cm_mean: Option<f64>,
+    pub d_est_cm_std: Option<f64>,
+    pub abs_err_cm_mean: Option<f64>,
+    pub abs_err_cm_std: Option<f64>,
+    pub err_pct_mean: Option<f64>,
+    pub err_pct_std: Option<f64>,
+    /// Lilliefors on the mocap displacements; `null` with `tests_note` when not computable.
+    pub lillie_ref: Option<Lilliefors>,
+    pub lillie_est: Option<Lilliefors>,
+    /// Paired t-test IMU vs mocap displacements.
+    pub ttest: Option<PairedT>,
+    pub tests_note: Option<String>,
+}
+
+/// Options of `score slides`.
+#[derive(Debug, Clone)]
+pub struct SlideOptions {
+    pub reference: String,
+    pub estimate: String,
+    /// One per input, one for all, or empty for automatic.
+    pub directions: Vec<String>,
+    /// Which displacement the automatic direction uses.
+    pub auto_from: AutoFrom,
+    /// Field that numbers the slides (`movement`; `task` in simulator truth).
+    pub slide_field: String,
+    pub alpha: f64,
+}
+
+/// Source of the automatic direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AutoFrom {
+    /// The estimate's displacement (sensor frame in chapter 2).
+    Est,
+    /// The reference's displacement (mocap lab frame).
+    Ref,
+}
+
+/// Everything `score slides` computed.
+#[derive(Debug, Clone, Default)]
+pub struct SlidesScored {
+    pub rows: Vec<SlideRow>,
+    pub skipped: Vec<SlideSkipped>,
+    pub summaries: Vec<SlideSummary>,
+}
+
+/// Direction label from a displacement vector: axis of the largest component, with sign.
+pub fn auto_direction(d: [f64; 3]) -> String {
+    let (mut k, mut best) = (0, -1.0);
+    for (i, v) in d.iter().enumerate() {
+        if v.abs() > best {
+            best = v.abs();
+            k = i;
+        }
+    }
+    format!("{}{}", if d[k] < 0.0 { "−" } else { "+" }, ["x", "y", "z"][k])
+}
+
+/// Normalise a user direction: `x+`, `+x`, `x_pos`, `pos_x`, `-x`, `x-`, `x_neg` → `+x` / `−x`.
+pub fn normalise_direction(s: &str) -> String {
+    let t = s.trim().to_ascii_lowercase().replace('−', "-");
+    for axis in ["x", "y", "z"] {
+        for (sign, forms) in [("+", ["+", "pos", "p"]), ("−", ["-", "neg", "n"])] {
+            for f in forms {
+                let cands = [
+                    format!("{f}{axis}"),
+                    format!("{axis}{f}"),
+                    format!("{axis}_{f}"),
+                    format!("{f}_{axis}"),
+                ];
+                if cands.contains(&t) {
+                    return format!("{sign}{axis}");
+                }
+            }
+        }
+    }
+    s.trim().to_owned()
+}
+
+fn norm(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+struct Cur {
+    movement: i64,
+    first_line: usize,
+    t: [f64; 2],
+    r: [Option<[f64; 3]>; 2],
+    e: [Option<[f64; 3]>; 2],
+    e_missing: usize,
+    n: usize,
+}
+
+/// Read every input and compute every slide, then the per-direction summaries.
+pub fn score_slides(inputs: &[PathBuf], opts: &SlideOptions) -> Result<SlidesScored> {
+    let stdin = [PathBuf::from("-")];
+    let inputs: &[PathBuf] = if inputs.is_empty() { &stdin } else { inputs };
+    if opts.directions.len() > 1 && opts.directions.len() != inputs.len() {
+        return Err(Error::usage(format!(
+            "--direction given {} times for {} inputs: give it once (for all), once per input, or not at all (auto)",
+            opts.directions.len(),
+            inputs.len()
+        )));
+    }
+    let mut out = SlidesScored::default();
+    for (i, path) in inputs.iter().enumerate() {
+        let dir = match opts.directions.len() {
+            0 => None,
+            1 => Some(normalise_direction(&opts.directions[0])),
+            _ => Some(normalise_direction(&opts.directions[i])),
+        };
+        read_input(path, opts, dir.as_deref(), &mut out)?;
+    }
+    let mut dirs: Vec<String> = Vec::new();
+    for r in &out.rows {
+        if !dirs.contains(&r.direction) {
+            dirs.push(r.direction.clone());
+        }
+    }
+    let order = |d: &String| ["+x", "−x", "+y", "−y", "+z", "−z"].iter().position(|o| o == d).unwrap_or(99);
+    dirs.sort_by(|a, b| order(a).cmp(&order(b)).then(a.cmp(b)));
+    for d in dirs {
+        let rows: Vec<&SlideRow> = out.rows.iter().filter(|r| r.direction == d).collect();
+        out.summaries.push(summarise(&d, &rows, opts.alpha));
+    }
+    Ok(out)
+}
+
+fn read_input(
+    path: &std::path::Path,
+    opts: &SlideOptions,
+    dir: Option<&str>,
+    out: &mut SlidesScored,
+) -> Result<()> {
+    let mut r = cli::reader(Some(path))?;
+    let name = cli::input_name(Some(path));
+    let mut cur: Option<Cur> = None;
+    let mut seen: Vec<(i64, usize)> = Vec::new();
+    while let Some(rec) = r.next_record()? {
+        let line = rec.line_no;
+        let at = |m: String| Error::data_at(name.clone(), line, m);
+        let sf = opts.slide_field.as_str();
+        let mv = match rec.raw(sf) {
+            None | Some("null") => None,
+            Some(_) => {
+                let k: i64 = rec
+                    .req(sf)
+                    .map_err(|_| at(format!("field `{sf}` must be a positive integer or null")))?;
+                if k < 1 {
+                    return Err(at(format!("field `{sf}` must be a positive integer or null (got {k})")));
+                }
+                Some(k)
+            }
+        };
+        if let Some(c) = cur.take_if(|c| Some(c.movement) != mv) {
+            seen.push((c.movement, c.first_line));
+            finish(c, &name, dir, opts, out);
+        }
+        let Some(mv) = mv else { continue };
+        let t = rec.f64("t").map_err(at)?;
+        let rp = rec.vec3_opt(&opts.reference).map_err(at)?;
+        let ep = rec.vec3_opt(&opts.estimate).map_err(at)?;
+        match cur.as_mut() {
+            Some(c) => {
+                c.t[1] = t;
+                c.r[1] = rp;
+                c.e[1] = ep;
+                c.n += 1;
+                c.e_missing += usize::from(ep.is_none());
+            }
+            None => {
+                if let Some((_, first)) = seen.iter().find(|(k, _)| *k == mv) {
+                    return Err(at(format!(
+                        "{sf} {mv} starts again after it ended (it began at line {first}); a slide's samples must be consecutive"
+                    )));
+                }
+                cur = Some(Cur {
+                    movement: mv,
+                    first_line: line,
+                    t: [t, t],
+                    r: [rp, rp],
+                    e: [ep, ep],
+                    e_missing: usize::from(ep.is_none()),
+                    n: 1,
+                });
+            }
+        }
+    }
+    if let Some(c) = cur.take() {
+        finish(c, &name, dir, opts, out);
+    }
+    Ok(())
+}
+
+fn finish(c: Cur, input: &str, dir: Option<&str>, opts: &SlideOptions, out: &mut SlidesScored) {
+    let skip = |reason: String| SlideSkipped {
+        row: "skipped",
+        input: input.to_owned(),
+        movement: c.movement,
+        reason,
+    };
+    let (Some(r0), Some(r1)) = (c.r[0], c.r[1]) else {
+        out.skipped.push(skip(format!(
+            "reference `{}` is null at the slide's first or last sample",
+            opts.reference
+        )));
+        return;
+    };
+    if c.e_missing > 0 {
+        out.skipped.push(skip(format!(
+            "`{}` is null or absent at {} of {} samples",
+            opts.estimate, c.e_missing, c.n
+        )));
+        return;
+    }
+    let (Some(e0), Some(e1)) = (c.e[0], c.e[1]) else { return };
+    let d_ref = norm(r1, r0);
+    let d_est = norm(e1, e0);
+    let (a0, a1) = match opts.auto_from {
+        AutoFrom::Est => (e0, e1),
+        AutoFrom::Ref => (r0, r1),
+    };
+    let direction = dir
+        .map(str::to_owned)
+        .unwrap_or_else(|| auto_direction([a1[0] - a0[0], a1[1] - a0[1], a1[2] - a0[2]]));
+    out.rows.push(SlideRow {
+        row: "slide",
+        input: input.to_owned(),
+        direction,
+        movement: c.movement,
+        t_start: c.t[0],
+        t_end: c.t[1],
+        d_ref_m: d_ref,
+        d_est_m: d_est,
+        err_cm: (d_est - d_ref) * 100.0,
+        err_pct: (d_ref > 0.0).then(|| (d_est - d_ref).abs() / d_ref * 100.0),
+    });
+}
+
+/// Summary and tests of the slides of one direction.
+pub fn summarise(direction: &str, rows: &[&SlideRow], alpha: f64) -> SlideSummary {
+    let dr: Vec<f64> = rows.iter().map(|r| r.d_ref_m * 100.0).collect();
+    let de: Vec<f64> = rows.iter().map(|r| r.d_est_m * 100.0).collect();
+    let ae: Vec<f64> = rows.iter().map(|r| r.err_cm.abs()).collect();
+    let pc: Vec<f64> = rows.iter().filter_map(|r| r.err_pct).collect();
+    let mut notes = Vec::new();
+    let lr = lillietest(&dr, alpha.clamp(0.001, 0.5))
+        .map_err(|e| notes.push(format!("Lilliefors (mocap): {e}")))
+        .ok();
+    let le = lillietest(&de, alpha.clamp(0.001, 0.5))
+        .map_err(|e| notes.push(format!("Lilliefors (IMU): {e}")))
+        .ok();
+    let tt = ttest_paired(&de, &dr, alpha).map_err(|e| notes.push(format!("t-test: {e}"))).ok();
+    SlideSummary {
+        row: "summary",
+        direction: direction.to_owned(),
+        n: rows.len(),
+        d_ref_cm_mean: mean(&dr),
+        d_ref_cm_std: std(&dr),
+        d_est_cm_mean: mean(&de),
+        d_est_cm_std: std(&de),
+        abs_err_cm_mean: mean(&ae),
+        abs_err_cm_std: std(&ae),
+        err_pct_mean: mean(&pc),
+        err_pct_std: std(&pc),
+        lillie_ref: lr,
+        lillie_est: le,
+        ttest: tt,
+        tests_note: (!notes.is_empty()).then(|| notes.join("; ")),
+    }
+}
+
+fn p_cell(l: &Option<Lilliefors>) -> String {
+    match l {
+        None => "–".into(),
+        Some(l) => match l.p_clip {
+            Some(super::stats::PClip::BelowTable) => "< 0.001".into(),
+            Some(super::stats::PClip::AboveTable) => "> 0.5".into(),
+            None => format!("{:.3}", l.p),
+        },
+    }
+}
+
+/// Table 2.1: per direction, displacements, errors and p-values.
+pub fn markdown(s: &SlidesScored, opts: &SlideOptions) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "Final displacement per slide of `{}` against `{}` (mocap), mean ± std over slides; error = |d_IMU − d_mocap| \
+         in cm and in % of d_mocap. Lilliefors p (MATLAB lillietest procedure; table bounds 0.001 and 0.5) for each \
+         distribution; paired two-tailed t-test IMU vs mocap.\n",
+        opts.estimate, opts.reference
+    );
+    o.push_str("| direction | n | mocap (cm) | IMU (cm) | error (cm) | error (%) | Lilliefors p mocap | Lilliefors p IMU | t | p (t-test) |\n");
+    o.push_str("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+    for r in &s.summaries {
+        let (t, p) = match &r.ttest {
+            Some(t) => (format!("{:.2}", t.t), format_p(t.p)),
+            None => ("–".into(), "–".into()),
+        };
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {t} | {p} |",
+            r.direction,
+            r.n,
+            pm(r.d_ref_cm_mean, r.d_ref_cm_std, 2),
+            pm(r.d_est_cm_mean, r.d_est_cm_std, 2),
+            pm(r.abs_err_cm_mean, r.abs_err_cm_std, 2),
+            pm(r.err_pct_mean, r.err_pct_std, 1),
+            p_cell(&r.lillie_ref),
+            p_cell(&r.lillie_est),
+        );
+    }
+    o.push('\n');
+    let notes: Vec<String> = s
+        .summaries
+        .iter()
+        .filter_map(|r| r.tests_note.as_ref().map(|n| format!("{}: {n}", r.direction)))
+        .collect();
+    if !notes.is_empty() {
+        let _ = writeln!(o, "Tests not computed: {}.", notes.join("; "));
+    }
+    if s.skipped.is_empty() {
+        o.push_str("Skipped: none.\n");
+    } else {
+        let _ =
+            write!(o, "Skipped {} slide{}:", s.skipped.len(), if s.skipped.len() == 1 { "" } else { "s" });
+        for k in &s.skipped {
+            let _ = write!(o, " {} movement {}: {}.", k.input, k.movement, k.reason);
+        }
+        o.push('\n');
+    }
+    o
+}
+
+/// p-values: three significant digits, `< 0.001` below.
+pub fn format_p(p: f64) -> String {
+    if p < 0.001 { "< 0.001".into() } else { format!("{p:.3}") }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directions() {
+        assert_eq!(auto_direction([0.15, 0.01, 0.0]), "+x");
+        assert_eq!(auto_direction([-0.15, 0.01, 0.0]), "−x");
+        assert_eq!(auto_direction([0.01, -0.15, 0.0]), "−y");
+        for (s, want) in
+            [("x_pos", "+x"), ("-y", "−y"), ("y-", "−y"), ("+X", "+x"), ("neg_x", "−x"), ("up", "up")]
+        {
+            assert_eq!(normalise_direction(s), want, "{s}");
+        }
+    }
+
+    #[test]
+    fn summary_uses_the_slides_of_one_direction() {
+        let mk = |k: i64, dr: f64, de: f64| SlideRow {
+            row: "slide",
+            input: "in".into(),
+            direction: "+x".into(),
+            movement: k,
+            t_start: k as f64,
+            t_end: k as f64 + 1.0,
+            d_ref_m: dr,
+            d_est_m: de,
+            err_cm: (de - dr) * 100.0,
+            err_pct: Some((de - dr).abs() / dr * 100.0),
+        };
+        let rows =
+            [mk(1, 0.15, 0.16), mk(2, 0.15, 0.14), mk(3, 0.16, 0.17), mk(4, 0.14, 0.16), mk(5, 0.15, 0.15)];
+        let refs: Vec<&SlideRow> = rows.iter().collect();
+        let s = summarise("+x", &refs, 0.05);
+        assert_eq!(s.n, 5);
+        assert!((s.abs_err_cm_mean.unwrap() - 1.0).abs() < 1e-9); // |1|,|1|,|1|,|2|,|0| cm
+        assert!((s.d_ref_cm_mean.unwrap() - 15.0).abs() < 1e-9);
+        // scipy.stats.ttest_rel([16,14,17,16,15],[15,15,16,14,15]): t=1.176696810829104,
+        // p=0.3045587846805348
+        let t = s.ttest.unwrap();
+        assert!((t.t - 1.176696810829104).abs() < 1e-9 && (t.p - 0.3045587846805348).abs() < 1e-9, "{t:?}");
+        assert!(s.lillie_ref.is_some() && s.lillie_est.is_some() && s.tests_note.is_none());
+    }
+}

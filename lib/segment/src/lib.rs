@@ -1,0 +1,390 @@
+//! Movement, task and phase segmentation of a wrist IMU recording (`dynamos-segment`).
+//!
+//! - [`dynamos`]: Ω and its threshold (DynAMoS, Dotti et al. 2024), [`otsu`] for the
+//!   thesis's Otsu variant;
+//! - [`postprocess`]: the iterative merge/split on movement durations;
+//! - [`tasks`]: the split of a recording into K drinking tasks (thesis §3.3.2);
+//! - [`events`]: the event correction to four phases per task (thesis §3.3.1);
+//! - [`tool`]: the stream filter and its report; [`validate`]: comparison against the
+//!   simulator's truth;
+//! - [`series`]: the [`series::Series`] trait the segmentation reads Ω and `t` through, in
+//!   memory or on disk ([`imutraj_core::spill`]; the tool's Ω comes from the streaming zero-phase
+//!   filter [`imutraj_math::filter::zerophase`]: bounded memory, issue 10).
+
+pub mod dynamos;
+pub mod events;
+pub mod otsu;
+pub mod postprocess;
+pub mod series;
+pub mod slides;
+pub mod slides_tool;
+pub mod tasks;
+pub mod tool;
+pub mod validate;
+
+use serde::Serialize;
+
+use dynamos::Threshold;
+use events::{PhaseFeat, Reference};
+use imutraj_core::error::{Error, Result};
+use imutraj_math::filter::Lowpass;
+use postprocess::{Interval, Post, PostParams};
+use series::{Series, Window};
+
+/// Every parameter of the segmentation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Params {
+    /// Low-pass cut-off on each gyroscope axis, Hz (1.5 in DynAMoS).
+    pub cutoff_hz: f64,
+    /// Butterworth order (4 in DynAMoS).
+    pub order: usize,
+    pub threshold: Threshold,
+    pub post: PostParams,
+    /// Number of drinking tasks in the recording (no task split when `None`).
+    pub tasks: Option<usize>,
+    /// Activity threshold of the task split, fraction of max Ω (0.10 in the thesis).
+    pub task_frac: f64,
+    /// Boundary refinement at this fraction of each movement's own peak (an addition to
+    /// DynAMoS; `None` = off, the published method).
+    pub refine: Option<f64>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            cutoff_hz: 1.5,
+            order: 4,
+            threshold: Threshold::default(),
+            post: PostParams::default(),
+            tasks: None,
+            task_frac: 0.10,
+            refine: None,
+        }
+    }
+}
+
+impl Params {
+    /// Check the ranges the paper gives (0 < α < 1 < β < 2) and the others.
+    pub fn validate(&self) -> Result<()> {
+        let p = self;
+        if !(p.post.alpha > 0.0 && p.post.alpha < 1.0) {
+            return Err(Error::usage(format!("--alpha must be between 0 and 1, got {}", p.post.alpha)));
+        }
+        if !(p.post.beta > 1.0 && p.post.beta < 2.0) {
+            return Err(Error::usage(format!("--beta must be between 1 and 2, got {}", p.post.beta)));
+        }
+        if !(p.task_frac > 0.0 && p.task_frac < 1.0) {
+            return Err(Error::usage(format!(
+                "--task-threshold must be between 0 and 1, got {}",
+                p.task_frac
+            )));
+        }
+        if let Some(f) = p.refine.filter(|f| !(*f > 0.0 && *f < 1.0)) {
+            return Err(Error::usage(format!("--refine must be between 0 and 1, got {f}")));
+        }
+        if p.tasks == Some(0) {
+            return Err(Error::usage("--tasks must be at least 1"));
+        }
+        if p.post.passes == 0 {
+            return Err(Error::usage("--passes must be at least 1"));
+        }
+        if !(p.cutoff_hz.is_finite() && p.cutoff_hz > 0.0) {
+            return Err(Error::usage(format!("--cutoff must be positive, got {}", p.cutoff_hz)));
+        }
+        Ok(())
+    }
+}
+
+/// One task after event correction.
+#[derive(Debug, Clone)]
+pub struct TaskSeg {
+    /// Span from the task split (10 % threshold), inclusive sample indices.
+    pub span: Interval,
+    /// Indices (0-based, into the post-processed movements) of the movements in the task.
+    pub movements: Vec<usize>,
+    /// The kept phases (at most four, in time order), indices into the movements.
+    pub phases: Vec<usize>,
+    /// Event-correction cost of the kept subset (only when more than four were found and a
+    /// reference existed).
+    pub cost: Option<f64>,
+}
+
+/// The whole result for one recording.
+#[derive(Debug, Clone)]
+pub struct Segmentation {
+    pub fs_hz: f64,
+    /// Samples in the recording.
+    pub n: usize,
+    /// Peak Ω of each post-processed movement (`post.intervals`), rad/s.
+    pub heights: Vec<f64>,
+    /// max Ω over `region`.
+    pub omega_max: f64,
+    pub threshold: f64,
+    /// Movements straight from the threshold.
+    pub raw: Vec<Interval>,
+    pub post: Post,
+    pub tasks: Option<Vec<TaskSeg>>,
+    pub reference: Option<Reference>,
+    /// Samples the threshold and the post-processing look at (all without `--tasks`).
+    pub region: Interval,
+    /// A burst at either end that the task split found not to be a task.
+    pub excluded: Option<Interval>,
+}
+
+/// Per-sample labels (see `docs/schema.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Label {
+    pub movement: Option<u32>,
+    pub task: Option<u32>,
+    pub phase: Option<u8>,
+}
+
+impl Segmentation {
+    /// Features of movement `i` (0-based) for the event correction.
+    pub fn feat<T: Series + ?Sized>(&self, t: &T, i: usize) -> Result<PhaseFeat> {
+        let m = self.post.intervals[i];
+        let height = self.heights.get(i).copied().unwrap_or(0.0);
+        Ok(PhaseFeat { on_s: t.get(m.on)?, off_s: t.get(m.off)?, height })
+    }
+
+    /// Label every sample. A sample shared by two movements after a split is static.
+    pub fn labels(&self) -> Vec<Label> {
+        self.labels_in(0, self.n)
+    }
+
+    /// Labels of samples `lo..hi` (the same as `labels()[lo..hi]`, without the labels of
+    /// the whole recording in memory): the same assignments in the same order, clipped.
+    pub fn labels_in(&self, lo: usize, hi: usize) -> Vec<Label> {
+        let hi = hi.min(self.n).max(lo);
+        let mut out = vec![Label::default(); hi - lo];
+        // Samples a..=b of the recording that fall in lo..hi, as indices into `out`.
+        let clip = |a: usize, b: usize| (a.max(lo), (b + 1).min(hi));
+        let ints = &self.post.intervals;
+        for (k, m) in ints.iter().enumerate() {
+            let (a, b) = clip(m.on, m.off);
+            for l in out.get_mut(a.saturating_sub(lo)..b.saturating_sub(lo)).into_iter().flatten() {
+                l.movement = Some(k as u32 + 1);
+            }
+        }
+        for w in ints.windows(2) {
+            if w[0].off == w[1].on
+                && (lo..hi).contains(&w[0].off)
+                && let Some(l) = out.get_mut(w[0].off - lo)
+            {
+                l.movement = None;
+            }
+        }
+        if let Some(tasks) = &self.tasks {
+            for (ti, task) in tasks.iter().enumerate() {
+                let (Some(&first), Some(&last)) = (task.phases.first(), task.phases.last()) else { continue };
+                let (a, b) = clip(ints[first].on, ints[last].off);
+                if a >= b {
+                    continue;
+                }
+                for l in out.get_mut(a - lo..b - lo).into_iter().flatten() {
+                    l.task = Some(ti as u32 + 1);
+                    l.phase = Some(0);
+                }
+                for (j, &p) in task.phases.iter().enumerate() {
+                    let m = ints[p];
+                    let (a, b) = clip(m.on, m.off);
+                    for l in out.get_mut(a.saturating_sub(lo)..b.saturating_sub(lo)).into_iter().flatten() {
+                        if l.movement == Some(p as u32 + 1) {
+                            l.phase = Some(j as u8 + 1);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Segment one recording held in memory: timestamps `t` (s) and angular velocity `gyr`
+/// (rad/s). The same result as the tool's bounded-memory path ([`tool`]): both run
+/// [`segment_series`] on Ω computed with the same operations.
+pub fn segment(t: &[f64], gyr: &[[f64; 3]], p: &Params) -> Result<Segmentation> {
+    p.validate()?;
+    let fs_hz = dynamos::sampling_rate(t)?;
+    let lp = Lowpass::butter(p.order, p.cutoff_hz, fs_hz)?;
+    let omega = dynamos::omega(gyr, &lp)?;
+    segment_series(&omega[..], t, fs_hz, p)
+}
+
+/// The segmentation from Ω and `t` (any [`Series`]: in memory or spilled to disk). Ω is
+/// read in whole passes (its max, the task split, the threshold, the movements) and inside
+/// single movements (post-processing, refinement, peaks); `t` only at movement boundaries.
+pub fn segment_series<O: Series + ?Sized, T: Series + ?Sized>(
+    omega: &O,
+    t: &T,
+    fs_hz: f64,
+    p: &Params,
+) -> Result<Segmentation> {
+    let n = omega.len();
+    if n == 0 {
+        return Err(Error::data("no samples to segment"));
+    }
+    // With --tasks, the task split first; a burst at either end that is not a task (the
+    // r2g alignment wave) is left out of the region the threshold and the post-processing
+    // look at: the README's Ω_max is "the maximum ... recorded during the task".
+    let mut region = Interval::new(0, n - 1);
+    let mut excluded = None;
+    let mut spans = Vec::new();
+    if let Some(k) = p.tasks {
+        let first = tasks::split_tasks(omega, k, p.task_frac)?;
+        spans = first.tasks;
+        if let (Some(ex), Some(a), Some(b)) = (first.excluded, spans.first(), spans.last()) {
+            region = if ex.off < a.on {
+                Interval::new(ex.off + (a.on - ex.off) / 2, n - 1)
+            } else {
+                Interval::new(0, b.off + (ex.on - b.off) / 2)
+            };
+            excluded = Some(ex);
+            // The split again, normalised by the maximum inside the region.
+            let inner = tasks::split_tasks(&window(omega, region), k, p.task_frac)?;
+            spans = inner.tasks.iter().map(|s| Interval::new(s.on + region.on, s.off + region.on)).collect();
+        }
+    }
+    let inside = |m: &Interval| {
+        let mid = (m.on + m.off) / 2;
+        mid >= region.on && mid <= region.off
+    };
+    let omega_max = dynamos::max_of(omega, region.on, region.off + 1)?;
+    let threshold = p.threshold.value(&window(omega, region))?;
+    let raw = dynamos::runs_above(omega, threshold)?;
+    let (ins, outs): (Vec<Interval>, Vec<Interval>) = raw.iter().partition(|m| inside(m));
+    let mut post = postprocess::postprocess(ins, omega, &p.post)?;
+    if let Some(f) = p.refine {
+        post.intervals = dynamos::refine(&post.intervals, omega, f)?;
+    }
+    // Movements outside the region stay as the threshold found them.
+    post.intervals.extend(outs);
+    post.intervals.sort_by_key(|m| (m.on, m.off));
+    let heights = post
+        .intervals
+        .iter()
+        .map(|m| dynamos::max_of(omega, m.on, m.off + 1))
+        .collect::<Result<Vec<f64>>>()?;
+    let mut seg = Segmentation {
+        fs_hz,
+        n,
+        heights,
+        omega_max,
+        threshold,
+        raw,
+        post,
+        tasks: None,
+        reference: None,
+        region,
+        excluded,
+    };
+    if p.tasks.is_some() {
+        let mut ts: Vec<TaskSeg> = spans
+            .iter()
+            .map(|&span| TaskSeg { span, movements: vec![], phases: vec![], cost: None })
+            .collect();
+        for (i, m) in seg.post.intervals.iter().enumerate().filter(|(_, m)| inside(m)) {
+            let mid = (m.on + m.off) / 2;
+            // The task containing the midpoint, else the nearest one.
+            let dist = |s: &Interval| s.on.saturating_sub(mid) + mid.saturating_sub(s.off);
+            let best = (0..spans.len()).min_by_key(|&j| (dist(&spans[j]), j));
+            if let Some(j) = best {
+                ts[j].movements.push(i);
+            }
+        }
+        let feats = ts
+            .iter()
+            .map(|task| task.movements.iter().map(|&i| seg.feat(t, i)).collect::<Result<Vec<PhaseFeat>>>())
+            .collect::<Result<Vec<Vec<PhaseFeat>>>>()?;
+        let reference = events::reference(feats.iter().map(|v| v.as_slice()));
+        for (task, f) in ts.iter_mut().zip(&feats) {
+            if task.movements.len() > 4 {
+                let (k, c) = events::choose_four(f, reference.as_ref());
+                task.phases = k.iter().map(|&j| task.movements[j]).collect();
+                task.cost = c;
+            } else {
+                task.phases = task.movements.clone();
+            }
+        }
+        seg.tasks = Some(ts);
+        seg.reference = reference;
+    }
+    Ok(seg)
+}
+
+/// Samples `r.on..=r.off` of `x`.
+fn window<S: Series + ?Sized>(x: &S, r: Interval) -> Window<'_, S> {
+    Window { inner: x, lo: r.on, len: r.off + 1 - r.on }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic recording at 100 Hz: `bumps` of half-sine angular velocity about z
+    /// (start s, duration s, peak rad/s) on a static background.
+    pub(crate) fn bumps(n: usize, bumps: &[(f64, f64, f64)]) -> (Vec<f64>, Vec<[f64; 3]>) {
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / 100.0).collect();
+        let g = t
+            .iter()
+            .map(|&ti| {
+                let w: f64 = bumps
+                    .iter()
+                    .filter(|b| ti >= b.0 && ti <= b.0 + b.1)
+                    .map(|b| b.2 * (std::f64::consts::PI * (ti - b.0) / b.1).sin())
+                    .sum();
+                [0.0, 0.0, w]
+            })
+            .collect();
+        (t, g)
+    }
+
+    #[test]
+    fn two_tasks_of_four_phases_with_one_spurious_movement() {
+        // Two tasks 20 s apart; each has four 1.5 s phases (peak 2 rad/s) every 3 s; the
+        // second task has a small extra movement (1 rad/s, 0.5 s) in the middle of the rest
+        // after its phase 2. The extra one is short (0.5 s against a median ≈ 1.5 s) but
+        // merging it with either neighbour is too long, so it survives post-processing;
+        // the event correction must drop it.
+        let mut b = Vec::new();
+        for task in 0..2 {
+            let t0 = 1.0 + 20.0 * task as f64;
+            for j in 0..4 {
+                b.push((t0 + 3.0 * j as f64, 1.5, 2.0));
+            }
+        }
+        b.push((26.0, 0.5, 1.0));
+        let (t, g) = bumps(4000, &b);
+        let p = Params { tasks: Some(2), ..Params::default() };
+        let seg = segment(&t, &g, &p).unwrap();
+        assert_eq!(seg.post.intervals.len(), 9);
+        let tasks = seg.tasks.as_ref().unwrap();
+        assert_eq!(tasks.len(), 2);
+        assert_eq!(tasks[0].movements.len(), 4);
+        assert_eq!(tasks[1].movements.len(), 5);
+        // The extra movement is the 7th of the recording (index 6): dropped.
+        assert_eq!(tasks[1].phases, vec![4, 5, 7, 8]);
+        // Onsets of the kept phases of task 2 lie within 0.3 s of the true 21, 24, 27, 30 s.
+        let ons: Vec<f64> = tasks[1].phases.iter().map(|&i| t[seg.post.intervals[i].on]).collect();
+        for (o, want) in ons.iter().zip([21.0, 24.0, 27.0, 30.0]) {
+            assert!((o - want).abs() < 0.3, "{ons:?}");
+        }
+        let labels = seg.labels();
+        // Labels made block by block (as the tool writes them) are the same.
+        for block in [1, 7, 325, 1000, 5000] {
+            let mut joined = Vec::new();
+            for lo in (0..labels.len()).step_by(block) {
+                joined.extend(seg.labels_in(lo, lo + block));
+            }
+            assert_eq!(joined, labels, "block {block}");
+        }
+        // Between the tasks (16 s): no task.
+        assert_eq!(labels[1600], Label::default());
+        // Inside phase 2 of task 1 (4.75 s).
+        assert_eq!(labels[475], Label { movement: Some(2), task: Some(1), phase: Some(2) });
+        // In the rest between phases 1 and 2 of task 1 (3.25 s): static, phase 0.
+        assert_eq!(labels[325], Label { movement: None, task: Some(1), phase: Some(0) });
+        // The dropped movement keeps its movement index but is phase 0 of task 2.
+        assert_eq!(labels[2625], Label { movement: Some(7), task: Some(2), phase: Some(0) });
+    }
+}

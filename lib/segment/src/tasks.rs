@@ -1,0 +1,175 @@
+//! Split of a recording of K consecutive drinking tasks (thesis §3.3.2).
+//!
+//! Ω is normalised by its maximum; a sample is active when Ω/max Ω is strictly above
+//! `frac` (0.10 in the thesis). The static gaps are the runs of inactive samples between
+//! the first and the last active sample; the recording splits at the K − 1 longest of them
+//! (equal lengths: the earlier gap first). A task runs from the first active sample after
+//! the previous task's end (the end of the gap) to the last active sample before the next gap.
+
+use super::postprocess::Interval;
+use super::series::Series;
+use imutraj_core::error::{Error, Result};
+
+/// The result of the split.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TaskSplit {
+    /// The K task spans (inclusive sample indices).
+    pub tasks: Vec<Interval>,
+    /// A burst of movement before the first or after the last task that is not a task
+    /// (e.g. the clock-alignment wave of the r2g protocol), when one was found.
+    pub excluded: Option<Interval>,
+}
+
+/// Groups of active runs when cutting at the `c` longest gaps: (first, last) sample of
+/// each group, and the cut gaps in time order.
+fn groups(active: &[Interval], gaps: &[(usize, usize)], c: usize) -> (Vec<Interval>, Vec<(usize, usize)>) {
+    let mut order: Vec<usize> = (0..gaps.len()).collect();
+    // Longest first, earlier first among equals.
+    order.sort_by(|&a, &b| (gaps[b].1 - gaps[b].0).cmp(&(gaps[a].1 - gaps[a].0)).then(a.cmp(&b)));
+    order.truncate(c);
+    order.sort_unstable();
+    let cut: Vec<(usize, usize)> = order.iter().map(|&i| gaps[i]).collect();
+    let mut out = Vec::with_capacity(c + 1);
+    let (Some(first), Some(last)) = (active.first(), active.last()) else { return (out, cut) };
+    let mut start = first.on;
+    for g in &cut {
+        out.push(Interval::new(start, g.0 - 1));
+        start = g.1 + 1;
+    }
+    out.push(Interval::new(start, last.off));
+    (out, cut)
+}
+
+fn median(mut v: Vec<usize>) -> f64 {
+    v.sort_unstable();
+    let n = v.len();
+    match n {
+        0 => 0.0,
+        _ if n % 2 == 1 => v[n / 2] as f64,
+        _ => (v[n / 2 - 1] + v[n / 2]) as f64 / 2.0,
+    }
+}
+
+/// Split into K tasks. When more than K bursts exist, the K-th longest gap is also cut if
+/// that isolates a group at either end of the recording that is short (span < half the
+/// median group span) behind a task-sized gap (≥ half the median of the K − 1 longest
+/// gaps): that group is not a task and is excluded (the r2g alignment wave). Otherwise the
+/// K − 1 longest gaps are cut. Two passes over Ω (its max, the active runs).
+pub fn split_tasks<S: Series + ?Sized>(omega: &S, k: usize, frac: f64) -> Result<TaskSplit> {
+    if k == 0 {
+        return Err(Error::data("--tasks must be at least 1"));
+    }
+    let max = super::dynamos::max_of(omega, 0, omega.len())?;
+    if max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return Err(Error::data("the angular velocity is zero throughout: no task to find"));
+    }
+    let active = super::dynamos::runs_above(omega, frac * max)?;
+    if active.is_empty() {
+        return Err(Error::data("no sample moves: no task to find"));
+    }
+    // Gaps between consecutive active runs: (start, end) of the inactive samples.
+    let gaps: Vec<(usize, usize)> = active.windows(2).map(|w| (w[0].off + 1, w[1].on - 1)).collect();
+    if gaps.len() + 1 < k {
+        return Err(Error::data(format!(
+            "only {} bursts of movement above {:.0} % of the peak angular velocity: cannot split into {k} tasks",
+            gaps.len() + 1,
+            frac * 100.0
+        )));
+    }
+    let (base, base_cut) = groups(&active, &gaps, k - 1);
+    if gaps.len() >= k {
+        let (g, cut) = groups(&active, &gaps, k);
+        let med_gap = median(base_cut.iter().map(|c| c.1 - c.0 + 1).collect());
+        let med_span = median(g.iter().map(|x| x.off - x.on + 1).collect());
+        let len = |x: &Interval| (x.off - x.on + 1) as f64;
+        let glen = |c: &(usize, usize)| (c.1 - c.0 + 1) as f64;
+        let short = |x: &Interval, c: &(usize, usize)| len(x) < 0.5 * med_span && glen(c) >= 0.5 * med_gap;
+        let (Some(&f), Some(&l), Some(cf), Some(cl)) = (g.first(), g.last(), cut.first(), cut.last()) else {
+            return Ok(TaskSplit { tasks: base, excluded: None });
+        };
+        let first_ok = short(&f, cf);
+        let last_ok = short(&l, cl);
+        let drop_first = match (first_ok, last_ok) {
+            (true, true) => Some(len(&f) <= len(&l)),
+            (true, false) => Some(true),
+            (false, true) => Some(false),
+            (false, false) => None,
+        };
+        if let Some(df) = drop_first {
+            let mut tasks = g;
+            let excluded = if df { tasks.remove(0) } else { tasks.pop().unwrap_or(l) };
+            return Ok(TaskSplit { tasks, excluded: Some(excluded) });
+        }
+    }
+    Ok(TaskSplit { tasks: base, excluded: None })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splits_at_the_longest_gaps() {
+        // max = 1, threshold 0.1. Active runs: 2..3, 6..6, 12..13, 15..16 → gaps 4..5 (2
+        // samples), 7..11 (5), 14..14 (1). K = 2 → split at 7..11: tasks 2..6 and 12..16.
+        // K = 3 → also at 4..5: 2..3, 6..6, 12..16.
+        let mut x = [0.0; 20];
+        for i in [2, 3, 6, 12, 13, 15, 16] {
+            x[i] = 1.0;
+        }
+        x[18] = 0.1; // exactly at the threshold: not active
+        let tasks = |k| split_tasks(&x[..], k, 0.1).unwrap().tasks;
+        // K = 2: a third cut would be 4..5 (2 samples ≥ half of the 5-sample gap? no: 2 < 2.5)
+        // → no exclusion.
+        assert_eq!(tasks(2), vec![Interval::new(2, 6), Interval::new(12, 16)]);
+        // K = 3: cuts 7..11 and 4..5; with a third cut (14..14) the end groups 2..3 and
+        // 15..16 (2 samples) are not shorter than half the median group span (2) → none
+        // excluded.
+        assert_eq!(tasks(3), vec![Interval::new(2, 3), Interval::new(6, 6), Interval::new(12, 16)]);
+        assert_eq!(tasks(1), vec![Interval::new(2, 16)]);
+        assert!(split_tasks(&x[..], 5, 0.1).unwrap_err().to_string().contains("only 4 bursts"));
+        assert!(split_tasks(&[0.0; 5][..], 1, 0.1).is_err());
+        assert!(split_tasks(&x[..], 0, 0.1).is_err());
+    }
+
+    #[test]
+    fn equal_gaps_split_the_earlier_first() {
+        // Runs 0, 3, 6 → gaps 1..2 and 4..5 (both 2 samples); K = 2 takes 1..2.
+        let mut x = [0.0; 7];
+        x[0] = 1.0;
+        x[3] = 1.0;
+        x[6] = 1.0;
+        assert_eq!(
+            split_tasks(&x[..], 2, 0.1).unwrap().tasks,
+            vec![Interval::new(0, 0), Interval::new(3, 6)]
+        );
+    }
+
+    #[test]
+    fn a_short_burst_before_the_first_task_is_not_a_task() {
+        // A 3-sample burst (0..2), a 10-sample gap, then two tasks of two 5-sample phases
+        // with 4-sample rests, 10 samples apart:
+        //   burst 0..2 | gap 3..12 | task A 13..17, 22..26 | gap 27..36 | task B 37..41, 46..50
+        // K = 2 → K − 1 = 1 cut alone would take the earlier 10-sample gap (3..12) and leave
+        // A and B together. With K = 2 cuts (3..12 and 27..36) the groups are 0..2 (span 3),
+        // 13..26 (14), 37..50 (14): median span 14, the first group (3 < 7) sits behind a
+        // 10-sample gap (≥ half the median of the one longest gap, 5) → excluded.
+        let mut x = vec![0.0; 52];
+        for r in [(0, 2), (13, 17), (22, 26), (37, 41), (46, 50)] {
+            for v in &mut x[r.0..=r.1] {
+                *v = 1.0;
+            }
+        }
+        let s = split_tasks(&x[..], 2, 0.1).unwrap();
+        assert_eq!(s.tasks, vec![Interval::new(13, 26), Interval::new(37, 50)]);
+        assert_eq!(s.excluded, Some(Interval::new(0, 2)));
+        // Without the burst the two tasks split at their 10-sample gap and nothing is excluded
+        // (the next cut, a 4-sample rest, is below half of 10).
+        for v in &mut x[0..=2] {
+            *v = 0.0;
+        }
+        let s = split_tasks(&x[..], 2, 0.1).unwrap();
+        assert_eq!(s.tasks, vec![Interval::new(13, 26), Interval::new(37, 50)]);
+        assert_eq!(s.excluded, None);
+    }
+}

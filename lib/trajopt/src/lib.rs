@@ -1,0 +1,614 @@
+//! trajopt: refine a task's ZUPT trajectory by minimising a cost built from what a drinking
+//! movement looks like (thesis §3.3.6–3.3.7), exactly and in milliseconds.
+//!
+//! The stream is processed task by task (memory bounded by one task): records outside
+//! tasks pass through at once; the records of a task are held until the task ends, then
+//! written with `pos_mj` (the reference) and `pos_opt` (the optimum) added. A task that
+//! cannot be used (fewer than four phases, a null `pos_zupt`, a gap in `t`) is written with
+//! both fields `null` and a message on stderr naming the task and why. `docs/trajopt.md`.
+
+pub mod costs;
+pub mod exact;
+pub mod harness;
+pub mod lbfgs;
+pub mod measure;
+pub mod model;
+pub mod reference;
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use costs::{Ends, Kind, Norm, Problem, Term};
+use imutraj_core::cli;
+use imutraj_core::error::{Error, Result};
+use imutraj_core::schema;
+use imutraj_core::stream::Record;
+use reference::{Phases, Subject};
+
+/// Which minimiser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    Exact,
+    Lbfgs,
+}
+
+/// Default weights (see `docs/trajopt.md`, "Defaults", for how they were chosen). Units:
+/// position terms are per m²·s; smoothness per (m/s²)²·s, i.e. w_s = τ⁴ relative to a
+/// position term with τ the time scale below which the optimum is smoothed. With the
+/// error-model weighting (the default, `model.rs`) the reference and ZUPT-velocity weights
+/// are multipliers of the model's per-sample weights (1 = the model as it is).
+pub const DEFAULT_WEIGHTS: [(Kind, f64); 8] = [
+    (Kind::Symmetry, 0.0),
+    (Kind::CoupledSymmetry, 1000.0),
+    (Kind::Jerk, 0.0),
+    (Kind::Energy, 0.0),
+    (Kind::Smoothness, 1e-4),
+    (Kind::Reference, 1.0),
+    (Kind::Zupt, 0.0),
+    (Kind::ZuptVelocity, 1.0),
+];
+
+/// Default weight of a term.
+pub const fn default_weight(kind: Kind) -> f64 {
+    let mut i = 0;
+    while i < DEFAULT_WEIGHTS.len() {
+        if DEFAULT_WEIGHTS[i].0 as u8 == kind as u8 {
+            return DEFAULT_WEIGHTS[i].1;
+        }
+        i += 1;
+    }
+    0.0
+}
+
+/// How the reference and ZUPT terms are weighted along the task.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Weighting {
+    /// Every row by the quadrature weight h times the term's weight (the thesis's form).
+    Fixed,
+    /// The error model of `model.rs` (our addition; the default).
+    Model(model::Model),
+}
+
+/// How far the estimate breaks two invariants of the task on axis `a`: it should end where
+/// it started, and the bottle should be put back where it was taken (end of phase 3 = end
+/// of phase 1). Returns the mean square of both mismatches, m².
+pub fn drift_mismatch(d: &TaskData, a: usize) -> f64 {
+    let z = &d.est[a];
+    let n = z.len();
+    let closure = z[n - 1] - z[0];
+    let bottle = z[d.phases.off[2]] - z[d.phases.off[0]];
+    0.5 * (closure * closure + bottle * bottle)
+}
+
+/// Everything `trajopt run` needs besides the input.
+#[derive(Debug, Clone)]
+pub struct Config {
+    pub terms: Vec<Term>,
+    pub ends: Ends,
+    pub solver: Solver,
+    pub lbfgs: lbfgs::Options,
+    /// Field holding the estimate to refine (default `pos_zupt`).
+    pub zupt_field: String,
+    /// Largest number of samples a task may have (memory bound).
+    pub max_task_samples: usize,
+    /// Largest allowed deviation of a sampling interval from the task's mean step.
+    pub max_step_dev: f64,
+    /// Drift-weighted tie (m, fixed weighting only): scale the ZUPT terms of an axis by
+    /// s² / (s² + e²), e² the mean square of the ZUPT's closure and bottle-return mismatches
+    /// on that axis. `None`: off.
+    pub drift_scale: Option<f64>,
+    /// Solve tasks with samples flagged `sat: true` (by default they are skipped).
+    pub allow_saturated: bool,
+    /// Weighting of the reference and ZUPT terms.
+    pub weighting: Weighting,
+    /// Remove each ZUPT interval's velocity drift linearly before tying to it (`model.rs`).
+    pub dedrift: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            terms: DEFAULT_WEIGHTS
+                .iter()
+                .map(|&(kind, weight)| Term { kind, weight, norm: Norm::L2 })
+                .collect(),
+            ends: Ends::Pinned,
+            solver: Solver::Exact,
+            lbfgs: lbfgs::Options::default(),
+            zupt_field: schema::POS_ZUPT.to_owned(),
+            max_task_samples: 2_000_000,
+            max_step_dev: 0.5,
+            drift_scale: None,
+            allow_saturated: false,
+            weighting: Weighting::Model(model::Model::default()),
+            dedrift: true,
+        }
+    }
+}
+
+/// Per-task line of the `--report` file.
+#[derive(Debug, Clone, Serialize)]
+pub struct TaskReport {
+    pub task: i64,
+    pub first_line: usize,
+    pub samples: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skipped: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solve_ms: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_zupt: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_opt: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lbfgs_iters: Option<[u64; 3]>,
+}
+
+/// The numeric content of one task, extracted from its records.
+pub struct TaskData {
+    pub t: Vec<f64>,
+    pub phases: Phases,
+    pub h: f64,
+    /// Per axis.
+    pub est: [Vec<f64>; 3],
+}
+
+/// Groups a stream into tasks: calls `on_task` with the records of each task (consecutive
+/// records with the same non-null `task`) and `on_other` with every other record, in order.
+pub fn for_each_task(
+    input: Option<&Path>,
+    max_task: usize,
+    mut on_task: impl FnMut(&str, i64, &mut Vec<Record>) -> Result<()>,
+    mut on_other: impl FnMut(Record) -> Result<()>,
+) -> Result<()> {
+    let mut r = cli::reader(input)?;
+    let name = cli::input_name(input);
+    let mut buf: Vec<Record> = Vec::new();
+    let mut cur: Option<i64> = None;
+    while let Some(rec) = r.next_record()? {
+        let task: Option<i64> = rec
+            .get::<i64>(schema::TASK)
+            .map_err(|m| Error::data_at(&name, rec.line_no, format!("{m} (expected an integer or null)")))?;
+        if cur.is_some() && task != cur {
+            if let Some(k) = cur {
+                on_task(&name, k, &mut buf)?;
+            }
+            buf.clear();
+            cur = None;
+        }
+        match task {
+            Some(k) => {
+                if buf.len() >= max_task {
+                    return Err(Error::data_at(
+                        &name,
+                        rec.line_no,
+                        format!("task {k} has more than {max_task} samples (--max-task-samples)"),
+                    ));
+                }
+                cur = Some(k);
+                buf.push(rec);
+            }
+            None => on_other(rec)?,
+        }
+    }
+    if let Some(k) = cur {
+        on_task(&name, k, &mut buf)?;
+    }
+    Ok(())
+}
+
+/// Why a task is skipped, and the line of the sample that shows it (the task's first line
+/// when the cause is the task as a whole, e.g. its phases).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skip {
+    pub line: usize,
+    pub why: String,
+}
+
+/// Extract times, phases and one 3-vector field of a task. `Ok(Err(skip))` when the task
+/// must be skipped; `Err` when the stream is malformed. The causes come first (the earliest
+/// of a gap in `t`, a sample after the first flagged `gap: true` by vicon-align, whose output
+/// is evenly sampled across the IMU's gap, and, unless `allow_saturated`, a sample flagged
+/// `sat: true`), then a null field (what an upstream tool wrote for a task it skipped), then
+/// the phases.
+pub fn task_data(
+    name: &str,
+    recs: &[Record],
+    field: &str,
+    max_step_dev: f64,
+    allow_saturated: bool,
+) -> Result<std::result::Result<TaskData, Skip>> {
+    let n = recs.len();
+    let first_line = recs.first().map_or(0, |r| r.line_no);
+    let mut t = Vec::with_capacity(n);
+    let mut labels = Vec::with_capacity(n);
+    let mut est: [Vec<f64>; 3] = Default::default();
+    let mut missing: Option<Skip> = None;
+    let mut saturated: Option<Skip> = None;
+    let mut flagged_gap: Option<Skip> = None;
+    for (i, rec) in recs.iter().enumerate() {
+        let at = |m: String| Error::data_at(name, rec.line_no, m);
+        t.push(rec.f64(schema::T).map_err(at)?);
+        match rec.get::<i64>(schema::PHASE).map_err(|m| at(format!("{m} (expected 0..4 or null)")))? {
+            Some(p) if (0..=4).contains(&p) => labels.push(p as u8),
+            Some(p) => return Err(at(format!("field `phase` is {p}, expected 0..4 inside a task"))),
+            None => {
+                missing.get_or_insert_with(|| Skip {
+                    line: rec.line_no,
+                    why: format!("`phase` is null at line {}", rec.line_no),
+                });
+                labels.push(0);
+            }
+        }
+        if i > 0 && flagged_gap.is_none() && rec.get::<bool>(schema::GAP).map_err(at)? == Some(true) {
+            flagged_gap = Some(Skip {
+                line: rec.line_no,
+                why: format!(
+                    "gap in the IMU clock at line {} (`gap: true`): not integrated across it",
+                    rec.line_no
+                ),
+            });
+        }
+        if !allow_saturated && saturated.is_none() && rec.get::<bool>(schema::SAT).map_err(at)? == Some(true)
+        {
+            saturated = Some(Skip {
+                line: rec.line_no,
+                why: format!(
+                    "saturated sample at line {} (the sensor was at its full-scale range; --allow-saturated solves it anyway)",
+                    rec.line_no
+                ),
+            });
+        }
+        if !rec.has(field) {
+            return Err(at(format!("missing field `{field}`")));
+        }
+        match rec.vec3_opt(field).map_err(at)? {
+            Some(v) => {
+                for a in 0..3 {
+                    est[a].push(v[a]);
+                }
+            }
+            None => {
+                missing.get_or_insert_with(|| Skip {
+                    line: rec.line_no,
+                    why: format!("`{field}` is null at line {}", rec.line_no),
+                });
+                for e in est.iter_mut() {
+                    e.push(0.0);
+                }
+            }
+        }
+    }
+    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let gap =
+        t.windows(2).enumerate().find(|(_, w)| ((w[1] - w[0]) - h).abs() > max_step_dev * h).map(|(i, w)| {
+            Skip {
+                line: recs[i + 1].line_no,
+                why: format!(
+                    "gap in t at line {}: step {:.4} s against the task's mean {:.4} s",
+                    recs[i + 1].line_no,
+                    w[1] - w[0],
+                    h
+                ),
+            }
+        });
+    let cause = [gap, flagged_gap, saturated].into_iter().flatten().min_by_key(|s| s.line);
+    if let Some(skip) = cause.or(missing) {
+        return Ok(Err(skip));
+    }
+    let phases = match Phases::find(&labels) {
+        Ok(p) => p,
+        Err(why) => return Ok(Err(Skip { line: first_line, why })),
+    };
+    Ok(Ok(TaskData { t, phases, h, est }))
+}
+
+fn check_subject(name: &str, rec: &Record, subject: &Subject, subject_path: &Path) -> Result<()> {
+    if let (Some(want), Some(raw)) = (&subject.subject, rec.raw(schema::SUBJECT)) {
+        let got: serde_json::Value = serde_json::from_str(raw).unwrap_or(serde_json::Value::Null);
+        if !got.is_null() && &got != want {
+            return Err(Error::data_at(
+                name,
+                rec.line_no,
+                format!("subject {got} but {} is for subject {want}", subject_path.display()),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// One solved task.
+pub struct Solved {
+    /// Reference per axis.
+    pub reference: [Vec<f64>; 3],
+    /// Optimum per axis.
+    pub opt: [Vec<f64>; 3],
+    /// Solve time (reference, weights, assembly, factorisation, solves), ms.
+    pub ms: f64,
+    /// L-BFGS iterations per axis.
+    pub iters: Option<[u64; 3]>,
+    /// The cost (summed over axes) of the ZUPT estimate and of the optimum.
+    pub cost_zupt: f64,
+    pub cost_opt: f64,
+}
+
+/// The per-axis problems and ZUPT targets of a task under `cfg` (the reference is shared).
+pub fn problems(d: &TaskData, cfg: &Config) -> (Vec<Problem>, [Vec<f64>; 3]) {
+    let n = d.t.len();
+    let dynamic = model::dynamic_mask(n, &d.phases);
+    let targets: [Vec<f64>; 3] = std::array::from_fn(|a| {
+        if cfg.dedrift { model::dedrift(&d.t, &dynamic, &d.est[a]) } else { d.est[a].clone() }
+    });
+    let base = || Problem::new(n, d.h, d.phases, &cfg.terms, cfg.ends.constraints(n));
+    let pbs = match (cfg.weighting, cfg.drift_scale) {
+        (Weighting::Model(m), _) => {
+            let rf = m.reference_factors(d.h, &dynamic);
+            (0..3)
+                .map(|a| {
+                    let mut pb = base();
+                    pb.scale_rows(Kind::Reference, &rf);
+                    let vf = m.velocity_factors(&d.t, &d.phases, &dynamic, &d.est[a], &targets[a]);
+                    pb.scale_rows(Kind::ZuptVelocity, &vf);
+                    pb
+                })
+                .collect()
+        }
+        (Weighting::Fixed, None) => vec![base()],
+        (Weighting::Fixed, Some(s)) => (0..3)
+            .map(|a| {
+                let f = s * s / (s * s + drift_mismatch(d, a));
+                let terms: Vec<Term> = cfg
+                    .terms
+                    .iter()
+                    .map(|t| {
+                        let mut t = *t;
+                        if matches!(t.kind, Kind::Zupt | Kind::ZuptVelocity) {
+                            t.weight *= f;
+                        }
+                        t
+                    })
+                    .collect();
+                Problem::new(n, d.h, d.phases, &terms, cfg.ends.constraints(n))
+            })
+            .collect(),
+    };
+    (pbs, targets)
+}
+
+/// Solve one task: the reference and the optimum (per axis), with solve time and costs.
+pub fn solve_task(d: &TaskData, subject: &Subject, cfg: &Config) -> Result<Solved> {
+    let start = Instant::now();
+    let refp = reference::reference(&d.t, &d.phases, subject);
+    let r: [Vec<f64>; 3] = std::array::from_fn(|a| refp.iter().map(|p| p[a]).collect());
+    let (pbs, z) = problems(d, cfg);
+    let pick = |a: usize| &pbs[a.min(pbs.len() - 1)];
+    let problems = [pick(0), pick(1), pick(2)];
+    let targets = [(&r[0][..], &z[0][..]), (&r[1][..], &z[1][..]), (&r[2][..], &z[2][..])];
+    let (opt, iters) = match cfg.solver {
+        Solver::Exact => (exact::solve_axes(problems, targets)?, None),
+        Solver::Lbfgs => {
+            let init = [&d.est[0][..], &d.est[1][..], &d.est[2][..]];
+            let (o, st) = lbfgs::solve(problems, cfg.ends, targets, init, &cfg.lbfgs)?;
+            (o, Some(st.map(|s| s.iters)))
+        }
+    };
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let cost_zupt = (0..3).map(|a| problems[a].cost(&d.est[a], &r[a], &z[a])).sum();
+    let cost_opt = (0..3).map(|a| problems[a].cost(&opt[a], &r[a], &z[a])).sum();
+    Ok(Solved { reference: r, opt, ms, iters, cost_zupt, cost_opt })
+}
+
+/// `trajopt run`: add `pos_mj` and `pos_opt` to every task sample.
+pub fn run(input: Option<&Path>, subject_path: &Path, cfg: &Config, report: Option<&Path>) -> Result<()> {
+    let subject = Subject::load(subject_path)?;
+    if cfg.solver == Solver::Exact && cfg.terms.iter().any(|t| t.weight > 0.0 && t.norm == Norm::L1) {
+        return Err(Error::usage(
+            "--solver exact minimises the quadratic (L2) cost; L1 terms need --solver lbfgs",
+        ));
+    }
+    let mut w = cli::stdout_writer();
+    let mut reports: Vec<TaskReport> = Vec::new();
+    let stderr = std::io::stderr();
+    let w_cell = std::cell::RefCell::new(&mut w);
+    for_each_task(
+        input,
+        cfg.max_task_samples,
+        |name, k, recs| {
+            for rec in recs.iter() {
+                check_subject(name, rec, &subject, subject_path)?;
+            }
+            let first_line = recs.first().map_or(0, |r| r.line_no);
+            let mut rep = TaskReport {
+                task: k,
+                first_line,
+                samples: recs.len(),
+                skipped: None,
+                solve_ms: None,
+                cost_zupt: None,
+                cost_opt: None,
+                lbfgs_iters: None,
+            };
+            match task_data(name, recs, &cfg.zupt_field, cfg.max_step_dev, cfg.allow_saturated)? {
+                Err(Skip { line, why }) => {
+                    let _ = writeln!(stderr.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");
+                    for rec in recs.iter_mut() {
+                        rec.set_raw(schema::POS_MJ, "null");
+                        rec.set_raw(schema::POS_OPT, "null");
+                    }
+                    rep.skipped = Some(why);
+                }
+                Ok(d) => {
+                    let sol = solve_task(&d, &subject, cfg)?;
+                    rep.cost_zupt = Some(sol.cost_zupt);
+                    rep.cost_opt = Some(sol.cost_opt);
+                    rep.solve_ms = Some(sol.ms);
+                    rep.lbfgs_iters = sol.iters;
+                    let (r, opt) = (&sol.reference, &sol.opt);
+                    for (i, rec) in recs.iter_mut().enumerate() {
+                        rec.set_f64s(schema::POS_MJ, &[r[0][i], r[1][i], r[2][i]]);
+                        rec.set_f64s(schema::POS_OPT, &[opt[0][i], opt[1][i], opt[2][i]]);
+                    }
+                }
+            }
+            reports.push(rep);
+            let mut w = w_cell.borrow_mut();
+            for rec in recs.iter() {
+                w.write(rec)?;
+            }
+            Ok(())
+        },
+        |rec| w_cell.borrow_mut().write(&rec),
+    )?;
+    w.flush()?;
+    if let Some(p) = report {
+        cli::write_json(
+            p,
+            &serde_json::json!({
+                "solver": cfg.solver,
+                "ends": cfg.ends,
+                "weighting": cfg.weighting,
+                "dedrift": cfg.dedrift,
+                "tasks": reports
+            }),
+        )?;
+    }
+    Ok(())
+}
+
+/// `trajopt costs`: every functional for fields `a` and `b`, per task and axis, as NDJSON.
+pub fn costs_mode(input: Option<&Path>, a: &str, b: &str, subject: Option<&Path>, norm: Norm) -> Result<()> {
+    let subject = subject.map(Subject::load).transpose()?;
+    let mut w = cli::stdout_writer();
+    let err = std::io::stderr();
+    let w_cell = std::cell::RefCell::new(&mut w);
+    for_each_task(
+        input,
+        Config::default().max_task_samples,
+        |name, k, recs| {
+            let (da, db) = match (task_data(name, recs, a, 0.5, true)?, task_data(name, recs, b, 0.5, true)?)
+            {
+                (Ok(x), Ok(y)) => (x, y),
+                (Err(Skip { line, why }), _) | (_, Err(Skip { line, why })) => {
+                    let _ = writeln!(err.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");
+                    return Ok(());
+                }
+            };
+            let n = da.t.len();
+            let refp = subject.as_ref().map(|s| reference::reference(&da.t, &da.phases, s));
+            let label = |key: &str| {
+                recs[0].raw(key).map(|s| serde_json::from_str::<serde_json::Value>(s).unwrap_or_default())
+            };
+            for axis in 0..3 {
+                let mut row = serde_json::Map::new();
+                row.insert("task".into(), k.into());
+                for key in [schema::SUBJECT, schema::TRIAL] {
+                    if let Some(v) = label(key) {
+                        row.insert(key.into(), v);
+                    }
+                }
+                row.insert("axis".into(), ["x", "y", "z"][axis].into());
+                row.insert("a".into(), a.into());
+                row.insert("b".into(), b.into());
+                row.insert("norm".into(), serde_json::to_value(norm).unwrap_or_default());
+                let rr: Option<Vec<f64>> = refp.as_ref().map(|r| r.iter().map(|p| p[axis]).collect());
+                for kind in costs::ALL {
+                    if matches!(kind, Kind::Zupt | Kind::ZuptVelocity)
+                        || (kind == Kind::Reference && rr.is_none())
+                    {
+                        continue;
+                    }
+                    let rows = costs::rows(kind, n, da.h, &da.phases);
+                    let va = costs::value(&rows, norm, &da.est[axis], rr.as_deref());
+                    let vb = costs::value(&rows, norm, &db.est[axis], rr.as_deref());
+                    row.insert(kind.name().into(), serde_json::json!({ "a": va, "b": vb }));
+                }
+                // Distance between the two fields, the same functional as `zupt`.
+                let rows = costs::rows(Kind::Zupt, n, da.h, &da.phases);
+                let dist = costs::value(&rows, norm, &da.est[axis], Some(&db.est[axis]));
+                row.insert("distance".into(), dist.into());
+                w_cell.borrow_mut().write_value(&row)?;
+            }
+            Ok(())
+        },
+        |_| Ok(()),
+    )?;
+    w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// A synthetic task (harness) with a ZUPT that is NOT de-drifted, as `zupt` writes it.
+    fn task() -> (TaskData, Subject, Vec<[f64; 3]>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let s = harness::synth_subject(&mut rng, 1);
+        let (t, pos, lab) = harness::synth_task(&mut rng, &s, harness::Shape::Curved, 50.0, 0.5);
+        let noise = harness::Noise { dedrift: false, ..harness::Noise::typical() };
+        let z = harness::synth_zupt(&mut rng, &pos, &lab, 0.02, &noise);
+        let phases = Phases::find(&lab).unwrap();
+        let n = t.len();
+        let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+        let est = std::array::from_fn(|a| z.iter().map(|p| p[a]).collect());
+        (TaskData { t, phases, h, est }, s, pos)
+    }
+
+    #[test]
+    fn default_optimum_is_pinned_and_lbfgs_reaches_its_cost() {
+        let (d, s, truth) = task();
+        let cfg = Config::default();
+        let ex = solve_task(&d, &s, &cfg).unwrap();
+        let n = d.t.len();
+        for a in 0..3 {
+            assert!(ex.opt[a][0].abs() < 1e-12 && ex.opt[a][n - 1].abs() < 1e-12);
+        }
+        // The optimum has a lower cost than the ZUPT and is closer to the truth than the ZUPT.
+        assert!(ex.cost_opt < ex.cost_zupt);
+        let mae =
+            |p: &[Vec<f64>; 3], a: usize| p[a].iter().zip(&truth).map(|(x, q)| (x - q[a]).abs()).sum::<f64>();
+        for a in 0..2 {
+            assert!(mae(&ex.opt, a) < mae(&d.est, a), "axis {a}");
+        }
+        // L-BFGS on the same (error-model weighted) cost: never below the exact optimum, and
+        // within the stated tolerance of it.
+        let lb = solve_task(&d, &s, &Config { solver: Solver::Lbfgs, ..Config::default() }).unwrap();
+        let rel = (lb.cost_opt - ex.cost_opt) / ex.cost_opt;
+        eprintln!("lbfgs relative cost excess {rel:e}, iterations {:?}", lb.iters);
+        assert!(rel > -1e-9 && rel < 1e-6, "{rel}");
+    }
+
+    #[test]
+    fn model_weighted_optimum_is_stationary() {
+        // The per-row factors enter H and b consistently: at the exact solver's optimum the
+        // cost (evaluated independently, row by row) is stationary in every free sample —
+        // the coordinate step to its minimum, −∂f/∂p_i ÷ ∂²f/∂p_i², is below 1 nm.
+        let (d, _, _) = task();
+        let cfg = Config::default();
+        let (pbs, z) = problems(&d, &cfg);
+        let r = vec![0.0; d.t.len()];
+        let p =
+            exact::solve_axes([&pbs[0], &pbs[1], &pbs[2]], [(&r, &z[0]), (&r, &z[1]), (&r, &z[2])]).unwrap();
+        let n = d.t.len();
+        for a in 0..3 {
+            let f0 = pbs[a].cost(&p[a], &r, &z[a]);
+            // Any interior perturbation raises the cost (pinned ends stay 0).
+            for &i in &[1, n / 3, n / 2, n - 2] {
+                let mut q = p[a].clone();
+                let e = 1e-4;
+                q[i] += e;
+                let up = pbs[a].cost(&q, &r, &z[a]);
+                q[i] -= 2.0 * e;
+                let down = pbs[a].cost(&q, &r, &z[a]);
+                let grad = (up - down) / (2.0 * e);
+                let curv = (up + down - 2.0 * f0) / (e * e);
+                assert!(curv > 0.0 && (grad / curv).abs() < 1e-9, "axis {a} i {i}: {grad} {curv}");
+            }
+        }
+    }
+}

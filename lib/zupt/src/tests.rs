@@ -1,0 +1,158 @@
+//! `zupt` on orient's output of a known motion (orient/synth.rs).
+
+use nalgebra::Vector3;
+use serde_json::Value;
+
+use super::*;
+use imutraj_core::stream::Reader;
+use imutraj_orient::synth::{self, N};
+use imutraj_orient::{self as orient, Gravity};
+
+fn run_zupt(input: &str, opt: &Options) -> Result<(Vec<Value>, Report)> {
+    let mut out = Vec::new();
+    let rep = {
+        let mut r = Reader::new(input.as_bytes(), "in");
+        process(&mut r, Writer::new(&mut out, "<stdout>"), opt)?
+    };
+    let recs = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    Ok((recs, rep))
+}
+
+fn oriented(g_true: f64, labels: bool) -> String {
+    let m = synth::motion();
+    let opt = orient::Options { beta: 0.0, gravity: Gravity::Model, static_max: 0.995, ..Default::default() };
+    let mut out = Vec::new();
+    {
+        let mut r = Reader::new(m.ndjson(labels, g_true).into_bytes().leak() as &[u8], "in");
+        orient::process(&mut r, Writer::new(&mut out, "<stdout>"), &opt).unwrap();
+    }
+    String::from_utf8(out).unwrap()
+}
+
+fn v3(v: &Value) -> Vector3<f64> {
+    Vector3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+}
+
+/// Mean absolute error per axis over the task's samples.
+fn mae(recs: &[Value], field: &str) -> Vector3<f64> {
+    let m = synth::motion();
+    let mut s = Vector3::zeros();
+    for (r, p) in recs.iter().zip(&m.pos).take(301).skip(100) {
+        s += (v3(&r[field]) - (p - m.pos[100])).abs();
+    }
+    s / 201.0
+}
+
+#[test]
+fn exact_accelerations_integrate_to_the_true_path() {
+    let (recs, rep) = run_zupt(&oriented(9.81, true), &Options::default()).unwrap();
+    assert_eq!(recs.len(), N);
+    assert_eq!(rep.records_outside_tasks, 200);
+    let t = &rep.tasks[0];
+    assert_eq!((t.samples, t.zero_velocity_samples, t.dynamic_intervals), (201, 29, 2));
+    for f in ["pos_ddi", "pos_zupt"] {
+        let e = mae(&recs, f);
+        // Trapezoid error O(h²): the jerk of 18 m/s³ at the phase onsets gives ~1e-4 m.
+        assert!(e.max() < 2e-4, "{f}: {e:?}");
+    }
+    // Outside tasks: all four fields null.
+    assert!(
+        ["vel_ddi", "pos_ddi", "vel_zupt", "pos_zupt"]
+            .iter()
+            .all(|f| recs[50][f].is_null() && recs[350][f].is_null())
+    );
+    // Zero velocity in static phase 0, integrated inside phases.
+    assert_eq!(v3(&recs[215]["vel_zupt"]), Vector3::zeros());
+    assert!(v3(&recs[150]["vel_zupt"]).norm() > 0.1);
+}
+
+#[test]
+fn zupt_beats_ddi_on_every_axis_with_a_gravity_error() {
+    // True g 9.80 but orient's `--gravity model` removes 9.81: a constant −0.01 m/s² on z
+    // (mean removal would have hidden it). The horizontal axes have no error here.
+    let input = oriented(9.80, true);
+    let (ddi, _) = run_zupt(&input, &Options::default()).unwrap();
+    let (lin, rep) = run_zupt(&input, &Options { linear: true, ..Options::default() }).unwrap();
+    let e_ddi = mae(&ddi, "pos_ddi");
+    let e_zupt = mae(&ddi, "pos_zupt");
+    let e_lin = mae(&lin, "pos_zupt");
+    assert!(e_zupt[2] < 0.6 * e_ddi[2], "{e_zupt:?} vs {e_ddi:?}");
+    assert!(e_lin[2] < 0.1 * e_zupt[2], "{e_lin:?} vs {e_zupt:?}");
+    // Residual velocity: −0.01 m/s² over the 1 s of phase 1 (the longest interval).
+    let r = rep.tasks[0].max_residual_velocity.unwrap();
+    assert!((r - 0.0101).abs() < 2e-4, "{r}");
+}
+
+#[test]
+fn a_task_with_a_gap_is_skipped_with_its_reason() {
+    let input = oriented(9.81, true);
+    let mut lines: Vec<String> = input.lines().map(str::to_owned).collect();
+    lines[150] = lines[150].replace("\"t\":", "\"gap\":true,\"t\":");
+    // orient nulls acc_free from the gap on; zupt must refuse the task for the gap itself.
+    let (recs, rep) = run_zupt(&lines.join("\n"), &Options::default()).unwrap();
+    assert_eq!(rep.skipped_tasks, vec![Some(1)]);
+    assert_eq!(
+        rep.tasks[0].skipped.as_deref(),
+        Some("gap in the IMU clock at t = 1.5 s (line 151): not integrated across it")
+    );
+    assert!((100..=300).all(|i| recs[i]["pos_zupt"].is_null() && recs[i]["vel_ddi"].is_null()));
+    assert_eq!(recs.len(), N);
+    // A null acc_free alone is also refused.
+    lines[150] = input.lines().nth(150).unwrap().replace("\"acc_free\":[", "\"acc_free\":null,\"x\":[");
+    let (_, rep) = run_zupt(&lines.join("\n"), &Options::default()).unwrap();
+    assert!(rep.tasks[0].skipped.as_deref().unwrap().starts_with("acc_free is null at t = 1.5 s (line 151)"));
+}
+
+#[test]
+fn a_task_with_a_saturated_sample_is_skipped_with_its_line() {
+    let input = oriented(9.81, true);
+    let mut lines: Vec<String> = input.lines().map(str::to_owned).collect();
+    lines[150] = lines[150].replace("\"t\":", "\"sat\":true,\"t\":");
+    let (recs, rep) = run_zupt(&lines.join("\n"), &Options::default()).unwrap();
+    assert_eq!(rep.skipped_tasks, vec![Some(1)]);
+    let why = rep.tasks[0].skipped.as_deref().unwrap();
+    assert!(why.starts_with("saturated sample at t = 1.5 s (line 151)"), "{why}");
+    assert_eq!(rep.tasks[0].saturated_samples, 1);
+    assert!((100..=300).all(|i| recs[i]["pos_zupt"].is_null() && recs[i]["vel_ddi"].is_null()));
+    assert_eq!(recs.len(), N);
+    // What orient writes for that task (acc_free null from the task's start): the
+    // saturation is still the reason given, not the null it caused.
+    let nulled: Vec<String> = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            if (100..=300).contains(&i) {
+                let v: Value = serde_json::from_str(l).unwrap();
+                l.replace(&format!("\"acc_free\":{}", v["acc_free"]), "\"acc_free\":null")
+            } else {
+                l.clone()
+            }
+        })
+        .collect();
+    let (_, rep) = run_zupt(&nulled.join("\n"), &Options::default()).unwrap();
+    let why = rep.tasks[0].skipped.as_deref().unwrap();
+    assert!(why.starts_with("saturated sample at t = 1.5 s (line 151)"), "{why}");
+    // --allow-saturated integrates through it: the same numbers as the clean input.
+    let opt = Options { allow_saturated: true, ..Options::default() };
+    let (recs, rep) = run_zupt(&lines.join("\n"), &opt).unwrap();
+    let (clean, _) = run_zupt(&input, &opt).unwrap();
+    assert!(rep.skipped_tasks.is_empty() && rep.tasks[0].saturated_samples == 1);
+    assert!(recs.iter().zip(&clean).all(|(a, b)| a["pos_zupt"] == b["pos_zupt"]));
+}
+
+#[test]
+fn detector_finds_the_rest_when_there_is_no_segmentation() {
+    // No task/phase labels: one task; MAG detector with a tight threshold on exact data.
+    let input = oriented(9.81, false);
+    let det =
+        Params { kind: Detector::Mag, window: 3, threshold: 1.0, sigma_a: 0.01, sigma_g: 0.01, g: 9.81 };
+    let (recs, rep) = run_zupt(&input, &Options { detector: det, ..Options::default() }).unwrap();
+    assert_eq!(rep.zero_velocity, "mag");
+    assert_eq!(rep.tasks.len(), 1);
+    let zero = |i: usize| v3(&recs[i]["vel_zupt"]) == Vector3::zeros();
+    assert!((0..99).all(zero) && (203..228).all(zero) && (303..N).all(zero));
+    // Mid-phase-1 the hand moves: not zero velocity.
+    assert!(!zero(120) && !zero(180));
+    let e = run_zupt(&input, &Options { zv: ZvSource::Phase, ..Options::default() }).unwrap_err();
+    assert_eq!(e.to_string(), "in:1: --zero-velocity phase needs a `phase` field (from dynamos-segment)");
+}
