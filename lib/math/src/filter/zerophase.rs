@@ -42,9 +42,9 @@
 //! marker runs between occlusions: `align::runs`).
 //!
 //! ```
-//! use imutraj::filter::Lowpass;
-//! use imutraj::filter::zerophase::ZeroPhase;
-//! # fn main() -> imutraj::error::Result<()> {
+//! use imutraj_math::filter::Lowpass;
+//! use imutraj_math::filter::zerophase::ZeroPhase;
+//! # fn main() -> imutraj_core::error::Result<()> {
 //! let lp = Lowpass::butter(4, 1.5, 115.0)?;
 //! let mut zp = ZeroPhase::<2>::new(&lp)?;
 //! for i in 0..1000 {
