@@ -4,4 +4,4 @@ BENCHES += import
 .PHONY: import-validate
 # Every importer test, including the full recordings of ../shared/data when present.
 import-validate:
-	$(CARGO) test -p imutraj --lib import:: -- --nocapture
+	$(CARGO) test -p imutraj-import --lib -- --nocapture
