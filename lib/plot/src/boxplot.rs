@@ -59,6 +59,7 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
 
 /// Which per-task value the boxes show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum BoxMetric {
     MaeCm,
     MaePct,

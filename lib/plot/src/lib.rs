@@ -11,6 +11,7 @@
 pub mod boxplot;
 pub mod slides;
 pub mod task;
+pub mod tool;
 
 use std::path::Path;
 use std::sync::Once;

@@ -11,6 +11,7 @@ use super::stats::{mean, std};
 
 /// What to group the tasks by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum By {
     Subject,
     Trial,

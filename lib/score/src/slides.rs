@@ -76,26 +76,41 @@ pub struct SlideSummary {
     pub tests_note: Option<String>,
 }
 
-/// Options of `score slides`.
+/// Options of `score slides` (its flags, with the `clap` feature; the doc lines are `--help`).
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct SlideOptions {
+    /// Reference (mocap) position field, m, e.g. `ref_pos`.
+    #[cfg_attr(feature = "clap", arg(long = "ref", value_name = "FIELD"))]
     pub reference: String,
+    /// Estimated position field, m, e.g. `pos_zupt`.
+    #[cfg_attr(feature = "clap", arg(long = "est", value_name = "FIELD"))]
     pub estimate: String,
-    /// One per input, one for all, or empty for automatic.
+    /// Slide direction (`+x`, `-x`, `x_pos`, …): once for all inputs or once per input;
+    /// without it, each slide's direction is the largest component of its displacement (see --auto-from).
+    #[cfg_attr(feature = "clap", arg(long = "direction", value_name = "DIR", allow_hyphen_values = true))]
     pub directions: Vec<String>,
-    /// Which displacement the automatic direction uses.
+    /// Displacement the automatic direction uses: the estimate (sensor axes) or the reference (lab axes).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "est"))]
     pub auto_from: AutoFrom,
-    /// Field that numbers the slides (`movement`; `task` in simulator truth).
+    /// Field that numbers the slides (`task` for the simulator's truth).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FIELD", default_value = "movement"))]
     pub slide_field: String,
+    /// Significance level of the tests.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0.05))]
     pub alpha: f64,
 }
 
-/// Source of the automatic direction.
+/// Source of the automatic direction (`--auto-from` describes the values itself, so clap
+/// gets no per-value help).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum AutoFrom {
     /// The estimate's displacement (sensor frame in chapter 2).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Est,
     /// The reference's displacement (mocap lab frame).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Ref,
 }
 

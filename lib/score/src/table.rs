@@ -7,12 +7,16 @@ use std::fmt::Write as _;
 use super::aggregate::{By, Summary};
 use super::errors::{Excluded, Method, Scored, Skipped};
 
-/// Which error the table shows.
+/// Which error the table shows (`--metric` describes the values itself, so clap gets no
+/// per-value help).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Metric {
     /// Mean absolute error over the task.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Mae,
     /// Absolute final-displacement error.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Final,
 }
 

@@ -1,4 +1,6 @@
-//! Bodies of the `score` subcommands (flags are parsed in `tools/score`).
+//! Bodies of the `score` subcommands and their flags as option structs (`clap::Args` with
+//! the `clap` feature, so `tools/score` only maps them to subcommands). Warnings go to the
+//! `diag` sink the caller passes (the tool's stderr), never straight to stderr.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -12,26 +14,126 @@ use super::table::{self, Metric};
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 
-/// Output format of `score` and `score slides`.
+/// Output format of `score`, `score slides` and `score segments`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Format {
     Ndjson,
     Table,
 }
 
-/// Flags of the main `score` run.
+/// Flags of the main `score` run (the doc lines are `--help`).
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct ScoreArgs {
-    pub inputs: Vec<PathBuf>,
+    /// Reference position field (task frame, m), e.g. `ref_task`.
+    #[cfg_attr(feature = "clap", arg(long = "ref", value_name = "FIELD"))]
     pub reference: Option<String>,
+    /// Estimated position field to score, repeatable; `LABEL=FIELD` names it in tables.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FIELD"))]
     pub est: Vec<String>,
+    /// Aggregate the tasks by subject, trial or task number (mean ± std), plus `all`.
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub by: Option<By>,
+    /// Output: NDJSON rows, or a Markdown table (Table 3.1 layout).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "ndjson"))]
     pub format: Format,
+    /// Error shown in the table: mean absolute error, or absolute final-displacement error.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "mae"))]
     pub metric: Metric,
+    /// Leave out tasks matching KEY=VALUE[,KEY=VALUE] (KEY: subject, trial, task); repeatable.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "RULE"))]
     pub exclude: Vec<String>,
+    /// Why the excluded data are left out (once for all rules, or once per rule); printed in the table.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "TEXT"))]
     pub exclude_why: Vec<String>,
-    /// Inputs are `score` NDJSON rows rather than sample streams.
+    /// Inputs are rows written by an earlier `score` run (to aggregate recordings scored in parallel).
+    #[cfg_attr(feature = "clap", arg(long))]
     pub from_rows: bool,
+    /// Input streams (default: standard input).
+    pub inputs: Vec<PathBuf>,
+}
+
+/// Flags of `score slides`: the [`SlideOptions`], the output format and the inputs.
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct SlidesArgs {
+    #[cfg_attr(feature = "clap", command(flatten))]
+    pub opts: SlideOptions,
+    /// Output: NDJSON rows (slides, skipped, per-direction summaries) or a Markdown table.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "ndjson"))]
+    pub format: Format,
+    /// Input streams, one per run (default: standard input).
+    pub inputs: Vec<PathBuf>,
+}
+
+/// Flags of `score segments`.
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct SegmentsArgs {
+    /// The truth stream of each input (`imu-sim`'s truth.ndjson), once per input, in order.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FILE", required = true))]
+    pub truth: Vec<PathBuf>,
+    /// Label field of the inputs.
+    #[cfg_attr(feature = "clap", arg(long, default_value = "movement"))]
+    pub field: String,
+    /// Label field of the truth.
+    #[cfg_attr(feature = "clap", arg(long, default_value = "task"))]
+    pub truth_field: String,
+    /// Name of each input in the table (default: the file name).
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
+    pub name: Vec<String>,
+    /// The inputs are on the IMU clock: vicon-align's report (delay_s, drift_ppm) of each
+    /// input, once per input; errors are then counted in the input's own samples.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FILE"))]
+    pub clock: Vec<PathBuf>,
+    /// Output: one NDJSON summary per input (with every segment) or a Markdown table.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "ndjson"))]
+    pub format: Format,
+    /// Segmented streams, one per truth.
+    #[cfg_attr(feature = "clap", arg(required = true))]
+    pub inputs: Vec<PathBuf>,
+}
+
+/// `score segments`: start and end errors of every labelled segment against the truth.
+pub fn segments(s: &SegmentsArgs) -> Result<()> {
+    use super::segments::{SegmentOptions, compare, markdown};
+    if s.truth.len() != s.inputs.len() {
+        return Err(Error::usage(format!(
+            "{} inputs but {} --truth files: give one truth per input",
+            s.inputs.len(),
+            s.truth.len()
+        )));
+    }
+    if !s.clock.is_empty() && s.clock.len() != s.inputs.len() {
+        return Err(Error::usage("give one --clock per input, or none"));
+    }
+    let mut out = Vec::new();
+    for (i, (input, truth)) in s.inputs.iter().zip(&s.truth).enumerate() {
+        let opt = SegmentOptions {
+            truth: truth.clone(),
+            field: s.field.clone(),
+            truth_field: s.truth_field.clone(),
+            clock: s.clock.get(i).cloned(),
+        };
+        let name = s.name.get(i).cloned().unwrap_or_else(|| input.display().to_string());
+        out.push((name, compare(Some(input), &opt)?));
+    }
+    let mut w = cli::stdout_writer();
+    match s.format {
+        Format::Table => {
+            let text = markdown(&out);
+            w.flush()?;
+            std::io::stdout().write_all(text.as_bytes()).map_err(|e| Error::io("<stdout>", &e))?;
+        }
+        Format::Ndjson => {
+            for (_, r) in &out {
+                w.write_value(r)?;
+            }
+            w.flush()?;
+        }
+    }
+    Ok(())
 }
 
 fn exclusions(rules: &[String], why: &[String]) -> Result<Vec<Exclusion>> {
@@ -60,8 +162,9 @@ fn exclusions(rules: &[String], why: &[String]) -> Result<Vec<Exclusion>> {
         .collect()
 }
 
-/// `score`: per-task errors, their aggregation and the Table 3.1 layout.
-pub fn score(a: &ScoreArgs) -> Result<()> {
+/// `score`: per-task errors, their aggregation and the Table 3.1 layout; the count of
+/// pairs that could not be scored goes to `diag`.
+pub fn score(a: &ScoreArgs, diag: &mut dyn Write) -> Result<()> {
     let methods: Vec<Method> =
         a.est.iter().map(|e| Method::parse(e).map_err(Error::usage)).collect::<Result<_>>()?;
     let excl = exclusions(&a.exclude, &a.exclude_why)?;
@@ -103,7 +206,8 @@ pub fn score(a: &ScoreArgs) -> Result<()> {
         (s, methods, reference)
     };
     if !scored.skipped.is_empty() {
-        eprintln!(
+        let _ = writeln!(
+            diag,
             "score: skipped {} (task, method) pair{} that could not be scored (see the `skipped` rows or the table's Skipped line)",
             scored.skipped.len(),
             if scored.skipped.len() == 1 { "" } else { "s" }
@@ -213,8 +317,10 @@ fn read_rows(inputs: &[PathBuf], methods: &[Method], excl: &[Exclusion]) -> Resu
     Ok(s)
 }
 
-/// `score slides`: per-slide final displacement, Table 2.1 and the tests.
-pub fn slides(inputs: &[PathBuf], opts: &SlideOptions, format: Format) -> Result<()> {
+/// `score slides`: per-slide final displacement, Table 2.1 and the tests; skipped slides and
+/// clipped Lilliefors p go to `diag`.
+pub fn slides(a: &SlidesArgs, diag: &mut dyn Write) -> Result<()> {
+    let (inputs, opts, format) = (&a.inputs, &a.opts, a.format);
     if !(opts.alpha > 0.001 - 1e-12 && opts.alpha <= 0.5) {
         return Err(Error::usage(format!("--alpha must be in [0.001, 0.5] (got {})", opts.alpha)));
     }
@@ -226,12 +332,13 @@ pub fn slides(inputs: &[PathBuf], opts: &SlideOptions, format: Format) -> Result
         )));
     }
     for k in &s.skipped {
-        eprintln!("score: skipped {} movement {}: {}", k.input, k.movement, k.reason);
+        let _ = writeln!(diag, "score: skipped {} movement {}: {}", k.input, k.movement, k.reason);
     }
     for r in &s.summaries {
         for (what, l) in [("mocap", &r.lillie_ref), ("IMU", &r.lillie_est)] {
             if let Some(c) = l.as_ref().and_then(|l| l.p_clip) {
-                eprintln!("score: warning: {} Lilliefors ({what}): {}", r.direction, c.warning());
+                let _ =
+                    writeln!(diag, "score: warning: {} Lilliefors ({what}): {}", r.direction, c.warning());
             }
         }
     }

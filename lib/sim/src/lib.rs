@@ -10,6 +10,8 @@ pub mod from_mocap;
 pub mod motion;
 pub mod protocols;
 pub mod sensor;
+pub mod tool;
+pub mod trajopt_harness;
 pub mod write;
 
 use std::path::{Path, PathBuf};
@@ -25,9 +27,16 @@ use write::{Recording, Written, write_recording};
 
 /// Flags every subcommand shares.
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct Common {
+    /// Output directory (created if needed).
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: PathBuf,
+    /// Random seed: the same seed gives the same sensor in every protocol and the same bytes.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1))]
     pub seed: u64,
+    /// Sensor and mocap error level.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "typical"))]
     pub noise: Noise,
 }
 
@@ -239,3 +248,5 @@ pub fn parallel<T: Send>(n: usize, job: impl Fn(usize) -> Result<T> + Sync) -> R
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod trajopt_tests;

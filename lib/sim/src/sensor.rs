@@ -17,17 +17,21 @@ use serde_json::{Value, json};
 
 use imutraj_core::schema::G;
 
-/// Noise presets of `--noise`.
+/// Noise presets of `--noise` (the `value(help)` lines are their one-line `--help`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Noise {
     /// An ideal sensor: no bias, unit matrices, no noise, no quantisation, exact markers
     /// without gaps. The clock relation (delay, drift) is kept: it is a property of the
     /// set-up, not noise.
+    #[cfg_attr(feature = "clap", value(help = "Ideal sensor and mocap (the clock offset and drift remain)"))]
     None,
     /// A typical LSM9DS1-class sensor and a well set-up Vicon.
+    #[cfg_attr(feature = "clap", value(help = "A typical LSM9DS1-class sensor and Vicon"))]
     Typical,
     /// Worst-case datasheet offsets, larger scale/misalignment errors, three times the
     /// noise, more and longer occlusions.
+    #[cfg_attr(feature = "clap", value(help = "Worst-case offsets, 3x errors and noise, more occlusions"))]
     Harsh,
 }
 

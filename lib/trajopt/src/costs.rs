@@ -37,6 +37,7 @@ use super::reference::Phases;
 
 /// The cost terms, in the order of `ALL`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Kind {
     Symmetry,
@@ -93,6 +94,7 @@ pub enum Target {
 
 /// ρ(r): squared (L2) or absolute (L1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Norm {
     L2,
@@ -260,16 +262,21 @@ pub struct Constraint {
     pub rhs: [f64; 3],
 }
 
-/// How the optimised trajectory is tied at its ends.
+/// How the optimised trajectory is tied at its ends. (Variant order = `--ends`'s list of
+/// possible values; `--ends` describes them itself, so clap gets no per-value help.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Ends {
-    /// No constraint.
-    Free,
     /// The trajectory ends where it started: p[n−1] = p[0] (the thesis's constraint).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Closed,
     /// Starts and ends at the task-frame origin: p[0] = p[n−1] = 0.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Pinned,
+    /// No constraint.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
+    Free,
 }
 
 impl Ends {

@@ -369,7 +369,6 @@ mod tests {
         let zeros = vec![0.0; n];
         let got = [dense_kkt(&pb, &zeros, &zeros, 0)];
         let err = got[0].iter().zip(&poly).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        eprintln!("min-jerk max deviation {err}");
         assert!(err < 3e-4 * 0.3, "max deviation {err}");
     }
 

@@ -9,13 +9,12 @@
 
 pub mod costs;
 pub mod exact;
-pub mod harness;
 pub mod lbfgs;
 pub mod measure;
 pub mod model;
 pub mod reference;
+pub mod tool;
 
-use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
@@ -30,6 +29,7 @@ use reference::{Phases, Subject};
 
 /// Which minimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Solver {
     Exact,
@@ -308,7 +308,7 @@ pub fn task_data(
     Ok(Ok(TaskData { t, phases, h, est }))
 }
 
-fn check_subject(name: &str, rec: &Record, subject: &Subject, subject_path: &Path) -> Result<()> {
+pub(crate) fn check_subject(name: &str, rec: &Record, subject: &Subject, subject_path: &Path) -> Result<()> {
     if let (Some(want), Some(raw)) = (&subject.subject, rec.raw(schema::SUBJECT)) {
         let got: serde_json::Value = serde_json::from_str(raw).unwrap_or(serde_json::Value::Null);
         if !got.is_null() && &got != want {
@@ -401,214 +401,4 @@ pub fn solve_task(d: &TaskData, subject: &Subject, cfg: &Config) -> Result<Solve
     let cost_zupt = (0..3).map(|a| problems[a].cost(&d.est[a], &r[a], &z[a])).sum();
     let cost_opt = (0..3).map(|a| problems[a].cost(&opt[a], &r[a], &z[a])).sum();
     Ok(Solved { reference: r, opt, ms, iters, cost_zupt, cost_opt })
-}
-
-/// `trajopt run`: add `pos_mj` and `pos_opt` to every task sample.
-pub fn run(input: Option<&Path>, subject_path: &Path, cfg: &Config, report: Option<&Path>) -> Result<()> {
-    let subject = Subject::load(subject_path)?;
-    if cfg.solver == Solver::Exact && cfg.terms.iter().any(|t| t.weight > 0.0 && t.norm == Norm::L1) {
-        return Err(Error::usage(
-            "--solver exact minimises the quadratic (L2) cost; L1 terms need --solver lbfgs",
-        ));
-    }
-    let mut w = cli::stdout_writer();
-    let mut reports: Vec<TaskReport> = Vec::new();
-    let stderr = std::io::stderr();
-    let w_cell = std::cell::RefCell::new(&mut w);
-    for_each_task(
-        input,
-        cfg.max_task_samples,
-        |name, k, recs| {
-            for rec in recs.iter() {
-                check_subject(name, rec, &subject, subject_path)?;
-            }
-            let first_line = recs.first().map_or(0, |r| r.line_no);
-            let mut rep = TaskReport {
-                task: k,
-                first_line,
-                samples: recs.len(),
-                skipped: None,
-                solve_ms: None,
-                cost_zupt: None,
-                cost_opt: None,
-                lbfgs_iters: None,
-            };
-            match task_data(name, recs, &cfg.zupt_field, cfg.max_step_dev, cfg.allow_saturated)? {
-                Err(Skip { line, why }) => {
-                    let _ = writeln!(stderr.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");
-                    for rec in recs.iter_mut() {
-                        rec.set_raw(schema::POS_MJ, "null");
-                        rec.set_raw(schema::POS_OPT, "null");
-                    }
-                    rep.skipped = Some(why);
-                }
-                Ok(d) => {
-                    let sol = solve_task(&d, &subject, cfg)?;
-                    rep.cost_zupt = Some(sol.cost_zupt);
-                    rep.cost_opt = Some(sol.cost_opt);
-                    rep.solve_ms = Some(sol.ms);
-                    rep.lbfgs_iters = sol.iters;
-                    let (r, opt) = (&sol.reference, &sol.opt);
-                    for (i, rec) in recs.iter_mut().enumerate() {
-                        rec.set_f64s(schema::POS_MJ, &[r[0][i], r[1][i], r[2][i]]);
-                        rec.set_f64s(schema::POS_OPT, &[opt[0][i], opt[1][i], opt[2][i]]);
-                    }
-                }
-            }
-            reports.push(rep);
-            let mut w = w_cell.borrow_mut();
-            for rec in recs.iter() {
-                w.write(rec)?;
-            }
-            Ok(())
-        },
-        |rec| w_cell.borrow_mut().write(&rec),
-    )?;
-    w.flush()?;
-    if let Some(p) = report {
-        cli::write_json(
-            p,
-            &serde_json::json!({
-                "solver": cfg.solver,
-                "ends": cfg.ends,
-                "weighting": cfg.weighting,
-                "dedrift": cfg.dedrift,
-                "tasks": reports
-            }),
-        )?;
-    }
-    Ok(())
-}
-
-/// `trajopt costs`: every functional for fields `a` and `b`, per task and axis, as NDJSON.
-pub fn costs_mode(input: Option<&Path>, a: &str, b: &str, subject: Option<&Path>, norm: Norm) -> Result<()> {
-    let subject = subject.map(Subject::load).transpose()?;
-    let mut w = cli::stdout_writer();
-    let err = std::io::stderr();
-    let w_cell = std::cell::RefCell::new(&mut w);
-    for_each_task(
-        input,
-        Config::default().max_task_samples,
-        |name, k, recs| {
-            let (da, db) = match (task_data(name, recs, a, 0.5, true)?, task_data(name, recs, b, 0.5, true)?)
-            {
-                (Ok(x), Ok(y)) => (x, y),
-                (Err(Skip { line, why }), _) | (_, Err(Skip { line, why })) => {
-                    let _ = writeln!(err.lock(), "trajopt: {name}:{line}: task {k} skipped: {why}");
-                    return Ok(());
-                }
-            };
-            let n = da.t.len();
-            let refp = subject.as_ref().map(|s| reference::reference(&da.t, &da.phases, s));
-            let label = |key: &str| {
-                recs[0].raw(key).map(|s| serde_json::from_str::<serde_json::Value>(s).unwrap_or_default())
-            };
-            for axis in 0..3 {
-                let mut row = serde_json::Map::new();
-                row.insert("task".into(), k.into());
-                for key in [schema::SUBJECT, schema::TRIAL] {
-                    if let Some(v) = label(key) {
-                        row.insert(key.into(), v);
-                    }
-                }
-                row.insert("axis".into(), ["x", "y", "z"][axis].into());
-                row.insert("a".into(), a.into());
-                row.insert("b".into(), b.into());
-                row.insert("norm".into(), serde_json::to_value(norm).unwrap_or_default());
-                let rr: Option<Vec<f64>> = refp.as_ref().map(|r| r.iter().map(|p| p[axis]).collect());
-                for kind in costs::ALL {
-                    if matches!(kind, Kind::Zupt | Kind::ZuptVelocity)
-                        || (kind == Kind::Reference && rr.is_none())
-                    {
-                        continue;
-                    }
-                    let rows = costs::rows(kind, n, da.h, &da.phases);
-                    let va = costs::value(&rows, norm, &da.est[axis], rr.as_deref());
-                    let vb = costs::value(&rows, norm, &db.est[axis], rr.as_deref());
-                    row.insert(kind.name().into(), serde_json::json!({ "a": va, "b": vb }));
-                }
-                // Distance between the two fields, the same functional as `zupt`.
-                let rows = costs::rows(Kind::Zupt, n, da.h, &da.phases);
-                let dist = costs::value(&rows, norm, &da.est[axis], Some(&db.est[axis]));
-                row.insert("distance".into(), dist.into());
-                w_cell.borrow_mut().write_value(&row)?;
-            }
-            Ok(())
-        },
-        |_| Ok(()),
-    )?;
-    w.flush()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::SeedableRng;
-
-    /// A synthetic task (harness) with a ZUPT that is NOT de-drifted, as `zupt` writes it.
-    fn task() -> (TaskData, Subject, Vec<[f64; 3]>) {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let s = harness::synth_subject(&mut rng, 1);
-        let (t, pos, lab) = harness::synth_task(&mut rng, &s, harness::Shape::Curved, 50.0, 0.5);
-        let noise = harness::Noise { dedrift: false, ..harness::Noise::typical() };
-        let z = harness::synth_zupt(&mut rng, &pos, &lab, 0.02, &noise);
-        let phases = Phases::find(&lab).unwrap();
-        let n = t.len();
-        let h = (t[n - 1] - t[0]) / (n - 1) as f64;
-        let est = std::array::from_fn(|a| z.iter().map(|p| p[a]).collect());
-        (TaskData { t, phases, h, est }, s, pos)
-    }
-
-    #[test]
-    fn default_optimum_is_pinned_and_lbfgs_reaches_its_cost() {
-        let (d, s, truth) = task();
-        let cfg = Config::default();
-        let ex = solve_task(&d, &s, &cfg).unwrap();
-        let n = d.t.len();
-        for a in 0..3 {
-            assert!(ex.opt[a][0].abs() < 1e-12 && ex.opt[a][n - 1].abs() < 1e-12);
-        }
-        // The optimum has a lower cost than the ZUPT and is closer to the truth than the ZUPT.
-        assert!(ex.cost_opt < ex.cost_zupt);
-        let mae =
-            |p: &[Vec<f64>; 3], a: usize| p[a].iter().zip(&truth).map(|(x, q)| (x - q[a]).abs()).sum::<f64>();
-        for a in 0..2 {
-            assert!(mae(&ex.opt, a) < mae(&d.est, a), "axis {a}");
-        }
-        // L-BFGS on the same (error-model weighted) cost: never below the exact optimum, and
-        // within the stated tolerance of it.
-        let lb = solve_task(&d, &s, &Config { solver: Solver::Lbfgs, ..Config::default() }).unwrap();
-        let rel = (lb.cost_opt - ex.cost_opt) / ex.cost_opt;
-        eprintln!("lbfgs relative cost excess {rel:e}, iterations {:?}", lb.iters);
-        assert!(rel > -1e-9 && rel < 1e-6, "{rel}");
-    }
-
-    #[test]
-    fn model_weighted_optimum_is_stationary() {
-        // The per-row factors enter H and b consistently: at the exact solver's optimum the
-        // cost (evaluated independently, row by row) is stationary in every free sample —
-        // the coordinate step to its minimum, −∂f/∂p_i ÷ ∂²f/∂p_i², is below 1 nm.
-        let (d, _, _) = task();
-        let cfg = Config::default();
-        let (pbs, z) = problems(&d, &cfg);
-        let r = vec![0.0; d.t.len()];
-        let p =
-            exact::solve_axes([&pbs[0], &pbs[1], &pbs[2]], [(&r, &z[0]), (&r, &z[1]), (&r, &z[2])]).unwrap();
-        let n = d.t.len();
-        for a in 0..3 {
-            let f0 = pbs[a].cost(&p[a], &r, &z[a]);
-            // Any interior perturbation raises the cost (pinned ends stay 0).
-            for &i in &[1, n / 3, n / 2, n - 2] {
-                let mut q = p[a].clone();
-                let e = 1e-4;
-                q[i] += e;
-                let up = pbs[a].cost(&q, &r, &z[a]);
-                q[i] -= 2.0 * e;
-                let down = pbs[a].cost(&q, &r, &z[a]);
-                let grad = (up - down) / (2.0 * e);
-                let curv = (up + down - 2.0 * f0) / (e * e);
-                assert!(curv > 0.0 && (grad / curv).abs() < 1e-9, "axis {a} i {i}: {grad} {curv}");
-            }
-        }
-    }
 }

@@ -43,10 +43,9 @@ impl Acc {
 }
 
 /// Measure h1, h2, h3 and x_drink per subject from `field` (default `ref_task`) over every
-/// input (standard input when none).
-pub fn measure(inputs: &[std::path::PathBuf], field: &str) -> Result<()> {
+/// input (standard input when none); tasks without their four phases are named on `diag`.
+pub fn measure(inputs: &[std::path::PathBuf], field: &str, diag: &mut dyn Write) -> Result<()> {
     let mut subjects: BTreeMap<String, Acc> = BTreeMap::new();
-    let err = std::io::stderr();
     let paths: Vec<Option<&Path>> =
         if inputs.is_empty() { vec![None] } else { inputs.iter().map(|p| Some(p.as_path())).collect() };
     for input in paths {
@@ -65,7 +64,7 @@ pub fn measure(inputs: &[std::path::PathBuf], field: &str) -> Result<()> {
                 let ph = match Phases::find(&labels) {
                     Ok(p) => p,
                     Err(why) => {
-                        let _ = writeln!(err.lock(), "trajopt: {name}:{first_line}: task {k} skipped: {why}");
+                        let _ = writeln!(diag, "trajopt: {name}:{first_line}: task {k} skipped: {why}");
                         return Ok(());
                     }
                 };

@@ -25,14 +25,15 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, Uniform};
 use serde::Serialize;
 
-use super::reference::{Subject, min_jerk};
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_core::schema;
 use imutraj_core::stream::Record;
+use imutraj_trajopt::reference::{Subject, min_jerk};
 
 /// Shape of the synthetic movements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Shape {
     Model,
     Curved,
@@ -345,9 +346,9 @@ pub fn from_truth(input: Option<&Path>, seed: u64, noise: &Noise) -> Result<()> 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut w = cli::stdout_writer();
     let cell = std::cell::RefCell::new(&mut w);
-    super::for_each_task(
+    imutraj_trajopt::for_each_task(
         input,
-        super::Config::default().max_task_samples,
+        imutraj_trajopt::Config::default().max_task_samples,
         |name, _k, recs| {
             let mut pos = Vec::with_capacity(recs.len());
             let mut lab = Vec::with_capacity(recs.len());
@@ -417,9 +418,9 @@ pub fn eval(inputs: &[std::path::PathBuf], truth_field: &str, fields: &[String])
     let paths: Vec<Option<&Path>> =
         if inputs.is_empty() { vec![None] } else { inputs.iter().map(|p| Some(p.as_path())).collect() };
     for p in paths {
-        super::for_each_task(
+        imutraj_trajopt::for_each_task(
             p,
-            super::Config::default().max_task_samples,
+            imutraj_trajopt::Config::default().max_task_samples,
             |name, _k, recs| {
                 let subject = recs[0].raw(schema::SUBJECT).unwrap_or("null").to_owned();
                 let mut truth = Vec::with_capacity(recs.len());
@@ -545,8 +546,8 @@ pub fn violations(t: &Table, best: &str) -> Vec<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::reference::Phases;
     use super::*;
+    use imutraj_trajopt::reference::Phases;
 
     #[test]
     fn synthetic_zupt_without_noise_recovers_the_truth() {
@@ -573,7 +574,7 @@ mod tests {
     /// saturated sample) names its line, before the consequences (null fields).
     #[test]
     fn task_data_skips_saturated_and_gapped_tasks_at_their_line() {
-        use super::super::{Skip, task_data};
+        use imutraj_trajopt::{Skip, task_data};
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let s = synth_subject(&mut rng, 1);
         let (t, pos, lab) = synth_task(&mut rng, &s, Shape::Model, 100.0, 1.0);
