@@ -1,4 +1,6 @@
-//! Physics consistency, determinism and protocol checks of the simulator.
+//! Physics consistency, determinism and protocol checks of the simulator. Over 600 lines
+//! because every check uses the helpers at the top (temporary directories, line readers, the
+//! numerical integration of a timeline); a split would only move them to a third file.
 
 use std::path::{Path, PathBuf};
 

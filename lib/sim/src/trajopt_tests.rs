@@ -1,11 +1,16 @@
-//! trajopt's solver on tasks from the validation harness: the exact optimum against the
-//! truth and L-BFGS, and the stationarity of the model-weighted optimum. They live here, not
-//! in imutraj-trajopt, because the harness that builds the tasks is part of the simulator.
-use imutraj_trajopt::reference::{Phases, Subject};
-use imutraj_trajopt::{Config, Solver, TaskData, exact, problems, solve_task};
-use rand::SeedableRng;
+//! The validation harness and trajopt on its tasks: a noiseless synthetic ZUPT recovers
+//! the truth, `task_data`'s skip logic, the exact optimum against the truth and L-BFGS, and
+//! the stationarity of the model-weighted optimum. They live here, not in imutraj-trajopt,
+//! because the harness that builds the tasks is part of the simulator.
 
-use super::trajopt_harness as harness;
+use imutraj_core::schema;
+use imutraj_core::stream::Record;
+use imutraj_trajopt::reference::{Phases, Subject};
+use imutraj_trajopt::{Config, Skip, Solver, TaskData, exact, problems, solve_task, task_data};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::trajopt_harness::{self as harness, Noise, Shape, synth_subject, synth_task, synth_zupt};
 
 /// A synthetic task (harness) with a ZUPT that is NOT de-drifted, as `zupt` writes it.
 fn task() -> (TaskData, Subject, Vec<[f64; 3]>) {
@@ -70,4 +75,84 @@ fn model_weighted_optimum_is_stationary() {
             assert!(curv > 0.0 && (grad / curv).abs() < 1e-9, "axis {a} i {i}: {grad} {curv}");
         }
     }
+}
+
+#[test]
+fn synthetic_zupt_without_noise_recovers_the_truth() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let s = synth_subject(&mut rng, 1);
+    let (_, pos, lab) = synth_task(&mut rng, &s, Shape::Model, 100.0, 1.0);
+    let quiet = Noise { bias: [0.0; 3], bias_rw: 0.0, white: 0.0, scale: 0.0, leak: [0.0; 3], dedrift: true };
+    let z = synth_zupt(&mut rng, &pos, &lab, 0.01, &quiet);
+    let err = pos
+        .iter()
+        .zip(&z)
+        .map(|(p, q)| (0..3).map(|a| (p[a] - q[a]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    // Trapezoidal double integration of second differences of a smooth path.
+    assert!(err < 2e-3, "{err}");
+    assert!(Phases::find(&lab).is_ok());
+    // With noise the estimate drifts (the harness is not trivially the truth).
+    let z = synth_zupt(&mut rng, &pos, &lab, 0.01, &Noise::typical());
+    let err = pos.iter().zip(&z).map(|(p, q)| (p[0] - q[0]).abs()).fold(0.0, f64::max);
+    assert!(err > 5e-3, "{err}");
+}
+/// The skip logic of `trajopt run` (`task_data`): the earliest cause (gap in `t`, a
+/// saturated sample) names its line, before the consequences (null fields).
+#[test]
+fn task_data_skips_saturated_and_gapped_tasks_at_their_line() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let s = synth_subject(&mut rng, 1);
+    let (t, pos, lab) = synth_task(&mut rng, &s, Shape::Model, 100.0, 1.0);
+    let recs = |sat_at: Option<usize>, gap_at: Option<usize>, null_at: Option<usize>| -> Vec<Record> {
+        (0..t.len())
+            .map(|i| {
+                let mut r = Record::new();
+                let dt = if gap_at.is_some_and(|g| i >= g) { 0.5 } else { 0.0 };
+                r.set(schema::T, &(t[i] + dt));
+                r.set(schema::TASK, &1);
+                r.set(schema::PHASE, &lab[i]);
+                r.set(schema::SAT, &(sat_at == Some(i)));
+                if null_at.is_some_and(|n| i >= n) {
+                    r.set_raw(schema::POS_ZUPT, "null");
+                } else {
+                    r.set(schema::POS_ZUPT, &pos[i]);
+                }
+                r.line_no = 10 + i;
+                r
+            })
+            .collect()
+    };
+    let run = |v: &[Record], allow: bool| task_data("in", v, schema::POS_ZUPT, 0.5, allow).unwrap();
+    assert!(run(&recs(None, None, None), false).is_ok());
+    let Err(Skip { line, why }) = run(&recs(Some(200), None, Some(0)), false) else { panic!() };
+    assert_eq!(line, 210, "{why}");
+    assert!(why.starts_with("saturated sample at line 210"), "{why}");
+    assert!(run(&recs(Some(200), None, None), true).is_ok());
+    // The earlier of a gap and a saturated sample.
+    let Err(Skip { line, why }) = run(&recs(Some(200), Some(100), None), false) else { panic!() };
+    assert_eq!(line, 110);
+    assert!(why.starts_with("gap in t at line 110"), "{why}");
+    let Err(Skip { line, .. }) = run(&recs(Some(50), Some(100), None), false) else { panic!() };
+    assert_eq!(line, 60);
+    // `gap: true` (vicon-align's flag on evenly resampled frames) after the first sample.
+    let mut v = recs(None, None, Some(0));
+    v[120].set(schema::GAP, &true);
+    let Err(Skip { line, why }) = run(&v, false) else { panic!() };
+    assert_eq!(line, 130);
+    assert!(why.starts_with("gap in the IMU clock at line 130"), "{why}");
+    let mut v = recs(None, None, None);
+    v[0].set(schema::GAP, &true);
+    assert!(run(&v, false).is_ok(), "a gap before the task's first sample is outside it");
+    // Without a cause, the first null field; a task whose phases are wrong, its first line.
+    let Err(Skip { line, why }) = run(&recs(None, None, Some(30)), false) else { panic!() };
+    assert_eq!((line, why.as_str()), (40, "`pos_zupt` is null at line 40"));
+    let mut v = recs(None, None, None);
+    for r in v.iter_mut() {
+        if r.get::<i64>(schema::PHASE).unwrap() == Some(3) {
+            r.set(schema::PHASE, &0);
+        }
+    }
+    let Err(Skip { line, why }) = run(&v, false) else { panic!() };
+    assert_eq!(line, 10, "{why}");
 }

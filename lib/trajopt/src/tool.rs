@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use super::costs::{self, Ends, Kind, Norm, Term};
 use super::model::Model;
 use super::reference::{self, Subject};
-use super::{Config, Skip, Solver, TaskReport, Weighting, check_subject, default_weight, for_each_task};
+use super::{Config, Skip, Solver, TaskReport, Weighting, check_subject, for_each_task};
 use super::{solve_task, task_data};
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
@@ -52,28 +52,28 @@ pub struct RunOptions {
     #[cfg_attr(feature = "clap", arg(long))]
     pub no_dedrift: bool,
     /// Weight of the per-phase symmetry (thesis eq. 3.1), 1/(m²·s).
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::Symmetry)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::Symmetry)))]
     pub w_symmetry: f64,
     /// Weight of the coupled symmetry over the whole task (eq. 3.2), 1/(m²·s).
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::CoupledSymmetry)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::CoupledSymmetry)))]
     pub w_coupled_symmetry: f64,
     /// Weight of the jerk (eq. 3.3), s⁵/m².
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::Jerk)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::Jerk)))]
     pub w_jerk: f64,
     /// Weight of the energy ∫v² (eq. 3.4), s/m².
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::Energy)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::Energy)))]
     pub w_energy: f64,
     /// Weight of the smoothness ∫a² (eq. 3.5), s³/m².
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::Smoothness)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::Smoothness)))]
     pub w_smoothness: f64,
     /// Weight of the distance to the minimum-jerk reference, 1/(m²·s).
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::Reference)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::Reference)))]
     pub w_reference: f64,
     /// Weight of the distance to the ZUPT estimate, 1/(m²·s).
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::Zupt)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::Zupt)))]
     pub w_zupt: f64,
     /// Weight of the distance to the ZUPT velocity ∫|d(p − p_zupt)/dt|², s/m².
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = default_weight(Kind::ZuptVelocity)))]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = super::default_weight(Kind::ZuptVelocity)))]
     pub w_zupt_velocity: f64,
     /// Terms to take in L1 (|r|) instead of L2, comma-separated (needs --solver lbfgs).
     #[cfg_attr(feature = "clap", arg(long, value_delimiter = ',', value_enum))]
