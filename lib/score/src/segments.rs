@@ -129,21 +129,26 @@ pub fn compare(input: Option<&Path>, opt: &SegmentOptions) -> Result<SegmentSumm
 
 /// One Markdown row per input: segments found/true, error ranges in samples.
 pub fn markdown(rows: &[(String, SegmentSummary)]) -> String {
-    let mut s = String::from(
-        "| run | segments found | true | paired | start error (samples) | end error (samples) | max \\|error\\| (samples) |\n|---|--:|--:|--:|--:|--:|--:|\n",
-    );
+    use imutraj_core::table::{Align::*, Table};
+    let mut t = Table::new([
+        ("run", Left),
+        ("segments found", Right),
+        ("true", Right),
+        ("paired", Right),
+        ("start error (samples)", Right),
+        ("end error (samples)", Right),
+        ("max \\|error\\| (samples)", Right),
+    ]);
     for (name, r) in rows {
-        s.push_str(&format!(
-            "| {name} | {} | {} | {} | {:+.0} … {:+.0} | {:+.0} … {:+.0} | {:.0} |\n",
-            r.segments_est,
-            r.segments_true,
-            r.paired,
-            r.start_err_samples[0],
-            r.start_err_samples[1],
-            r.end_err_samples[0],
-            r.end_err_samples[1],
-            r.max_abs_err_samples
-        ));
+        t.row(vec![
+            name.clone(),
+            r.segments_est.to_string(),
+            r.segments_true.to_string(),
+            r.paired.to_string(),
+            format!("{:+.0} … {:+.0}", r.start_err_samples[0], r.start_err_samples[1]),
+            format!("{:+.0} … {:+.0}", r.end_err_samples[0], r.end_err_samples[1]),
+            format!("{:.0}", r.max_abs_err_samples),
+        ]);
     }
-    s
+    t.render()
 }

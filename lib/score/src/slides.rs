@@ -27,6 +27,7 @@ use super::stats::{Lilliefors, PairedT, lillietest, mean, std, ttest_paired};
 use super::table::pm;
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
+use imutraj_core::table::{Align, Table};
 
 /// One slide.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -369,26 +370,40 @@ pub fn markdown(s: &SlidesScored, opts: &SlideOptions) -> String {
          distribution; paired two-tailed t-test IMU vs mocap.\n",
         opts.estimate, opts.reference
     );
-    o.push_str("| direction | n | mocap (cm) | IMU (cm) | error (cm) | error (%) | Lilliefors p mocap | Lilliefors p IMU | t | p (t-test) |\n");
-    o.push_str("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+    let mut table = Table::new(
+        [
+            "direction",
+            "n",
+            "mocap (cm)",
+            "IMU (cm)",
+            "error (cm)",
+            "error (%)",
+            "Lilliefors p mocap",
+            "Lilliefors p IMU",
+            "t",
+            "p (t-test)",
+        ]
+        .map(|h| (h, if h == "direction" { Align::Left } else { Align::Right })),
+    );
     for r in &s.summaries {
         let (t, p) = match &r.ttest {
             Some(t) => (format!("{:.2}", t.t), format_p(t.p)),
             None => ("–".into(), "–".into()),
         };
-        let _ = writeln!(
-            o,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {t} | {p} |",
-            r.direction,
-            r.n,
+        table.row(vec![
+            r.direction.clone(),
+            r.n.to_string(),
             pm(r.d_ref_cm_mean, r.d_ref_cm_std, 2),
             pm(r.d_est_cm_mean, r.d_est_cm_std, 2),
             pm(r.abs_err_cm_mean, r.abs_err_cm_std, 2),
             pm(r.err_pct_mean, r.err_pct_std, 1),
             p_cell(&r.lillie_ref),
             p_cell(&r.lillie_est),
-        );
+            t,
+            p,
+        ]);
     }
+    o.push_str(&table.render());
     o.push('\n');
     let notes: Vec<String> = s
         .summaries

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 
 use super::aggregate::{By, Summary};
 use super::errors::{Excluded, Method, Scored, Skipped};
+use imutraj_core::table::{Align, Table};
 
 /// Which error the table shows (`--metric` describes the values itself, so clap gets no
 /// per-value help).
@@ -77,14 +78,14 @@ pub fn markdown(
         plural(trials, "recording")
     );
     let group_col = by.map(|b| b.name());
-    if let Some(g) = group_col {
-        let _ = write!(s, "| {g} ");
-    }
-    s.push_str("| method | n | x (cm) | x (%) | y (cm) | y (%) | z (cm) | z (%) | ‖·‖ (cm) | ‖·‖ (%) |\n");
-    if group_col.is_some() {
-        s.push_str("|---");
-    }
-    s.push_str("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+    let cols =
+        ["method", "n", "x (cm)", "x (%)", "y (cm)", "y (%)", "z (cm)", "z (%)", "‖·‖ (cm)", "‖·‖ (%)"];
+    let mut table = Table::new(
+        group_col
+            .map(|g| (g, Align::Left))
+            .into_iter()
+            .chain(cols.map(|c| (c, if c == "method" { Align::Left } else { Align::Right }))),
+    );
     let groups = distinct(summaries.iter().map(|r| (r.by, r.group.clone())));
     for (b, g) in groups {
         for m in methods {
@@ -93,20 +94,21 @@ pub fn markdown(
             if row.is_empty() {
                 continue;
             }
+            let mut line = Vec::with_capacity(11);
             if group_col.is_some() {
-                let name = if b == "all" { "all".to_owned() } else { g.text() };
-                let _ = write!(s, "| {name} ");
+                line.push(if b == "all" { "all".to_owned() } else { g.text() });
             }
             let n = row.iter().map(|r| r.n_tasks).max().unwrap_or(0);
-            let _ = write!(s, "| {} | {n} ", m.label);
+            line.extend([m.label.clone(), n.to_string()]);
             for axis in ["x", "y", "z", "norm"] {
                 let (cm, pct) =
                     row.iter().find(|r| r.axis == axis).map(|r| cells(r, metric)).unwrap_or_default();
-                let _ = write!(s, "| {cm} | {pct} ");
+                line.extend([cm, pct]);
             }
-            s.push_str("|\n");
+            table.row(line);
         }
     }
+    s.push_str(&table.render());
     s.push('\n');
     s.push_str(&excluded_line(&scored.excluded));
     s.push_str(&skipped_line(&scored.skipped));
