@@ -27,6 +27,7 @@ use super::stats::{Lilliefors, PairedT, lillietest, mean, std, ttest_paired};
 use super::table::pm;
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
+use imutraj_core::table::{Align, Table};
 
 /// One slide.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -76,26 +77,41 @@ pub struct SlideSummary {
     pub tests_note: Option<String>,
 }
 
-/// Options of `score slides`.
+/// Options of `score slides` (its flags, with the `clap` feature; the doc lines are `--help`).
 #[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct SlideOptions {
+    /// Reference (mocap) position field, m, e.g. `ref_pos`.
+    #[cfg_attr(feature = "clap", arg(long = "ref", value_name = "FIELD"))]
     pub reference: String,
+    /// Estimated position field, m, e.g. `pos_zupt`.
+    #[cfg_attr(feature = "clap", arg(long = "est", value_name = "FIELD"))]
     pub estimate: String,
-    /// One per input, one for all, or empty for automatic.
+    /// Slide direction (`+x`, `-x`, `x_pos`, …): once for all inputs or once per input;
+    /// without it, each slide's direction is the largest component of its displacement (see --auto-from).
+    #[cfg_attr(feature = "clap", arg(long = "direction", value_name = "DIR", allow_hyphen_values = true))]
     pub directions: Vec<String>,
-    /// Which displacement the automatic direction uses.
+    /// Displacement the automatic direction uses: the estimate (sensor axes) or the reference (lab axes).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "est"))]
     pub auto_from: AutoFrom,
-    /// Field that numbers the slides (`movement`; `task` in simulator truth).
+    /// Field that numbers the slides (`task` for the simulator's truth).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FIELD", default_value = "movement"))]
     pub slide_field: String,
+    /// Significance level of the tests.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0.05))]
     pub alpha: f64,
 }
 
-/// Source of the automatic direction.
+/// Source of the automatic direction (`--auto-from` describes the values itself, so clap
+/// gets no per-value help).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum AutoFrom {
     /// The estimate's displacement (sensor frame in chapter 2).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Est,
     /// The reference's displacement (mocap lab frame).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Ref,
 }
 
@@ -354,26 +370,40 @@ pub fn markdown(s: &SlidesScored, opts: &SlideOptions) -> String {
          distribution; paired two-tailed t-test IMU vs mocap.\n",
         opts.estimate, opts.reference
     );
-    o.push_str("| direction | n | mocap (cm) | IMU (cm) | error (cm) | error (%) | Lilliefors p mocap | Lilliefors p IMU | t | p (t-test) |\n");
-    o.push_str("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+    let mut table = Table::new(
+        [
+            "direction",
+            "n",
+            "mocap (cm)",
+            "IMU (cm)",
+            "error (cm)",
+            "error (%)",
+            "Lilliefors p mocap",
+            "Lilliefors p IMU",
+            "t",
+            "p (t-test)",
+        ]
+        .map(|h| (h, if h == "direction" { Align::Left } else { Align::Right })),
+    );
     for r in &s.summaries {
         let (t, p) = match &r.ttest {
             Some(t) => (format!("{:.2}", t.t), format_p(t.p)),
             None => ("–".into(), "–".into()),
         };
-        let _ = writeln!(
-            o,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {t} | {p} |",
-            r.direction,
-            r.n,
+        table.row(vec![
+            r.direction.clone(),
+            r.n.to_string(),
             pm(r.d_ref_cm_mean, r.d_ref_cm_std, 2),
             pm(r.d_est_cm_mean, r.d_est_cm_std, 2),
             pm(r.abs_err_cm_mean, r.abs_err_cm_std, 2),
             pm(r.err_pct_mean, r.err_pct_std, 1),
             p_cell(&r.lillie_ref),
             p_cell(&r.lillie_est),
-        );
+            t,
+            p,
+        ]);
     }
+    o.push_str(&table.render());
     o.push('\n');
     let notes: Vec<String> = s
         .summaries
