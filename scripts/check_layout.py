@@ -5,7 +5,8 @@
   each stage crate only on the core and the numerics; the simulator also on trajopt (whose
   reference it synthesises); the figures on score; no tool on the facade `imutraj`.
 - A tool's main.rs only maps flags: at most 150 lines.
-- A library file over 600 lines says why in a comment containing `long-file:`.
+- A library file over 600 lines says why in its module doc (a `//!` line naming the
+  600-line limit, e.g. "Over 600 lines because …").
 Prints one line per finding and a closing `layout: N passed, M failed`; exits 1 on a finding.
 Standard library only (CI runs it under `make lint`).
 """
@@ -54,8 +55,10 @@ def main() -> int:
     for src in sorted(ROOT.glob("lib/*/src/**/*.rs")):
         text = src.read_text()
         n = len(text.splitlines())
-        if n > LIB_MAX and "long-file:" not in text:
-            failed.append(f"size: {src.relative_to(ROOT)} has {n} lines and no `long-file:` reason")
+        doc = " ".join(l[3:] for l in text.splitlines() if l.startswith("//!"))
+        if n > LIB_MAX and f"{LIB_MAX} lines" not in doc:
+            failed.append(f"size: {src.relative_to(ROOT)} has {n} lines and its module doc "
+                          f"does not say why it is over {LIB_MAX}")
         else:
             passed += 1
     for f in failed:
