@@ -170,22 +170,15 @@ impl GapFiller {
     }
 }
 
-/// Median of positive sample intervals (`None` with fewer than two samples).
-pub fn median_dt(t: &[f64]) -> Option<f64> {
-    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    if dt.is_empty() {
-        return None;
-    }
-    let mid = dt.len() / 2;
-    let (_, m, _) = dt.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    Some(*m)
-}
+/// Median of the sample intervals (`None` with fewer than two samples): the upper median,
+/// [`imutraj_math::median::step`].
+pub use imutraj_math::median::step as median_dt;
 
 /// Indices `j` whose following interval `t[j+1] - t[j]` exceeds `factor` times the median
-/// interval: the IMU dropped packets between sample `j` and `j+1`.
+/// interval: the IMU dropped packets between sample `j` and `j+1`
+/// ([`imutraj_math::gap::GapRule`]).
 pub fn clock_gaps(t: &[f64], median: f64, factor: f64) -> Vec<usize> {
-    let thr = factor * median;
-    t.windows(2).enumerate().filter(|(_, w)| w[1] - w[0] > thr).map(|(j, _)| j).collect()
+    imutraj_math::gap::GapRule::new(factor, median).gaps(t)
 }
 
 #[cfg(test)]

@@ -1,9 +1,68 @@
-//! The exact median of a stream of sample intervals in bounded memory ([`MedianDt`]): a
-//! radix select on the order-preserving bits of each interval, 16 bits per pass, with an
-//! exact table for the few distinct intervals of fixed-decimal timestamps. vicon-align
-//! (IMU and mocap clocks) and dynamos-segment (sampling rate) use it on their spills.
+//! Every median of the pipeline, each with its stated convention, so that no stage grows a
+//! copy of its own:
+//! - [`upper`] / [`step`]: the element of rank ⌊n/2⌋ in `f64::total_cmp` order (the upper
+//!   median for an even count) — the sampling interval of a clock (vicon-align, the task
+//!   split's rate, slide-segment's grid); [`MedianDt`] is the same in bounded memory.
+//! - [`matlab`] / [`matlab_counts`]: MATLAB's `median` (the mean of the two middle values
+//!   for an even count) — where the thesis's code relies on it (DynAMoS movement durations,
+//!   the task split, the slide template's levels).
+//!
+//! The two are kept apart on purpose: the interval of a clock must be one of its intervals
+//! (bit for bit), a duration threshold follows the published MATLAB.
+//!
+//! [`MedianDt`], the streaming one: a radix select on the order-preserving bits of each
+//! interval, 16 bits per pass, with an exact table for the few distinct intervals of
+//! fixed-decimal timestamps. vicon-align (IMU and mocap clocks) and dynamos-segment
+//! (sampling rate) use it on their spills.
 
 use imutraj_core::error::Result;
+
+/// The element of rank ⌊n/2⌋ (0-based) of `v` in `f64::total_cmp` order: the middle one
+/// for an odd count, the upper of the two middle ones for an even count; `None` when empty.
+/// `v` is reordered.
+pub fn upper(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(*m)
+}
+
+/// The [`upper`] median of the steps `t[i + 1] − t[i]` (s when `t` is in s); `None` with
+/// fewer than two samples.
+pub fn step(t: &[f64]) -> Option<f64> {
+    upper(&mut t.windows(2).map(|w| w[1] - w[0]).collect::<Vec<f64>>())
+}
+
+/// MATLAB's `median` of `v`: sorted by `f64::total_cmp`, the middle element for an odd
+/// count, the mean of the two middle ones for an even count; `None` when empty. `v` is
+/// reordered.
+pub fn matlab(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    Some(if v.len() % 2 == 1 { v[m] } else { 0.5 * (v[m - 1] + v[m]) })
+}
+
+/// MATLAB's `median` of counts (durations in samples) already sorted ascending: the middle
+/// one, or the mean of the two middle ones (summed as integers, exact); `None` when empty.
+pub fn matlab_sorted_counts(d: &[usize]) -> Option<f64> {
+    let n = d.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(d[n / 2] as f64),
+        _ => Some((d[n / 2 - 1] + d[n / 2]) as f64 / 2.0),
+    }
+}
+
+/// [`matlab_sorted_counts`] of counts in any order (`d` is sorted).
+pub fn matlab_counts(d: &mut [usize]) -> Option<f64> {
+    d.sort_unstable();
+    matlab_sorted_counts(d)
+}
 
 fn key(x: f64) -> u64 {
     let b = x.to_bits();
@@ -15,7 +74,7 @@ fn unkey(k: u64) -> f64 {
 }
 
 /// Exact median of a stream of sample intervals (the element of rank ⌊n/2⌋ in ascending
-/// order, as `align::gaps::median_dt`): the first 16-bit digit is counted while the stream is read
+/// order, as [`upper`]): the first 16-bit digit is counted while the stream is read
 /// ([`MedianDt::push`]), the other three in further passes over the intervals
 /// ([`MedianDt::finish`]). Memory: one table of 2¹⁶ counts.
 ///
@@ -117,6 +176,18 @@ impl MedianDt {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_two_conventions() {
+        assert_eq!(upper(&mut [3.0, 1.0, 2.0, 4.0]), Some(3.0));
+        assert_eq!(matlab(&mut [3.0, 1.0, 2.0, 4.0]), Some(2.5));
+        assert_eq!(matlab(&mut [3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(upper(&mut []), None);
+        assert_eq!(matlab_counts(&mut [4, 1, 3, 2]), Some(2.5));
+        assert_eq!(matlab_counts(&mut []), None);
+        assert_eq!(step(&[0.0, 0.01, 0.02, 0.05]), Some(0.01));
+        assert_eq!(step(&[0.0]), None);
+    }
 
     #[test]
     fn median_matches_select_nth() {

@@ -93,12 +93,7 @@ pub enum Change {
 /// Median of the durations (mean of the two middle values for an even count, as MATLAB).
 pub fn median_duration(ints: &[Interval]) -> f64 {
     let mut d: Vec<usize> = ints.iter().map(Interval::dur).collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    d.sort_unstable();
-    let n = d.len();
-    if n % 2 == 1 { d[n / 2] as f64 } else { (d[n / 2 - 1] + d[n / 2]) as f64 / 2.0 }
+    imutraj_math::median::matlab_counts(&mut d).unwrap_or(0.0)
 }
 
 /// Interior local minima of `x` in `on..=off` (a plateau counts once, at its centre).
@@ -164,14 +159,7 @@ impl Sorted {
         Sorted(d)
     }
     fn median(&self) -> f64 {
-        let (d, n) = (&self.0, self.0.len());
-        if n == 0 {
-            0.0
-        } else if n % 2 == 1 {
-            d[n / 2] as f64
-        } else {
-            (d[n / 2 - 1] + d[n / 2]) as f64 / 2.0
-        }
+        imutraj_math::median::matlab_sorted_counts(&self.0).unwrap_or(0.0)
     }
     fn remove(&mut self, v: usize) {
         if let Ok(i) = self.0.binary_search(&v) {

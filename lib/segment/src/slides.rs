@@ -214,14 +214,10 @@ pub fn pearson(a: &[f64], b: &[f64]) -> f64 {
     if saa <= 0.0 || sbb <= 0.0 { 0.0 } else { sab / (saa * sbb).sqrt() }
 }
 
+/// MATLAB's median of the finite values of `v` (NaN when none).
 fn median(v: &[f64]) -> f64 {
     let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    s.sort_by(f64::total_cmp);
-    let m = s.len() / 2;
-    if s.len() % 2 == 1 { s[m] } else { 0.5 * (s[m - 1] + s[m]) }
+    imutraj_math::median::matlab(&mut s).unwrap_or(f64::NAN)
 }
 
 /// The automatic start and end points (module docs). Returns the template with them.

@@ -109,11 +109,10 @@ fn uniform_step(t: &[f64]) -> std::result::Result<f64, (usize, String)> {
     if t.len() < 2 {
         return Err((0, "one sample: no slide to find".into()));
     }
-    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let mut s = d.clone();
-    s.sort_by(f64::total_cmp);
-    let dt = s[s.len() / 2];
-    for (i, step) in d.drain(..).enumerate() {
+    let d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let dt =
+        imutraj_math::median::upper(&mut d.clone()).ok_or((0, "one sample: no slide to find".to_string()))?;
+    for (i, step) in d.into_iter().enumerate() {
         if (step - dt).abs() > 0.1 * dt {
             return Err((
                 i + 1,

@@ -40,14 +40,9 @@ fn groups(active: &[Interval], gaps: &[(usize, usize)], c: usize) -> (Vec<Interv
     (out, cut)
 }
 
+/// MATLAB's median of counts of samples (0 when none).
 fn median(mut v: Vec<usize>) -> f64 {
-    v.sort_unstable();
-    let n = v.len();
-    match n {
-        0 => 0.0,
-        _ if n % 2 == 1 => v[n / 2] as f64,
-        _ => (v[n / 2 - 1] + v[n / 2]) as f64 / 2.0,
-    }
+    imutraj_math::median::matlab_counts(&mut v).unwrap_or(0.0)
 }
 
 /// Split into K tasks. When more than K bursts exist, the K-th longest gap is also cut if
