@@ -80,6 +80,6 @@ fn main() -> ExitCode {
             max_second: a.max_second,
             gap_factor: a.gap_factor,
         };
-        imutraj_align::run(&opts, a.input.as_deref())
+        imutraj_align::run(a.input.as_deref(), &opts).map(drop)
     })
 }
