@@ -5,7 +5,8 @@
 //! - [`postprocess`]: the iterative merge/split on movement durations;
 //! - [`tasks`]: the split of a recording into K drinking tasks (thesis §3.3.2);
 //! - [`events`]: the event correction to four phases per task (thesis §3.3.1);
-//! - [`tool`]: the stream filter and its report; [`validate`]: comparison against the
+//! - [`tool`]: the stream filter and its report; [`slides`] and [`slides::tool`]: the
+//!   workbench slides and their filter (`slide-segment`); [`validate`]: comparison against the
 //!   simulator's truth;
 //! - [`series`]: the [`series::Series`] trait the segmentation reads Ω and `t` through, in
 //!   memory or on disk ([`imutraj_core::spill`]; the tool's Ω comes from the streaming zero-phase
@@ -17,10 +18,12 @@ pub mod otsu;
 pub mod postprocess;
 pub mod series;
 pub mod slides;
-pub mod slides_tool;
 pub mod tasks;
 pub mod tool;
 pub mod validate;
+
+/// The old path of [`slides::tool`].
+pub use slides::tool as slides_tool;
 
 use serde::Serialize;
 

@@ -19,6 +19,8 @@
 //!   squares on their logarithm above the rest level) and the slide ends when the envelope
 //!   is `end_level` (1 %) of its value at the impact: s_end = ln(1/level)/σ after it.
 
+pub mod tool;
+
 use serde::Serialize;
 
 /// A slide starts at the last template sample below this fraction of the acceleration step.

@@ -74,5 +74,6 @@ fn main() -> ExitCode {
         },
         report: a.report,
     };
-    imutraj_core::cli::run("dynamos-segment", || tool::run(a.input.as_deref(), &opts))
+    let mut warn = |w: &str| eprintln!("dynamos-segment: warning: {w}");
+    imutraj_core::cli::run("dynamos-segment", || tool::run(a.input.as_deref(), &opts, &mut warn).map(drop))
 }

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use imutraj_segment::slides::tool::{self, Options};
 use imutraj_segment::slides::{Point, SlideParams};
-use imutraj_segment::slides_tool::{self, SlideOptions};
 
 /// Find the slides of a workbench run by template matching (thesis §2.3.3): the collision
 /// peaks of the acceleration norm, a template averaged from ±1 s around them, a start and
@@ -59,7 +59,7 @@ struct Args {
 fn main() -> ExitCode {
     let a = Args::parse();
     let point = |v: Option<f64>| v.map_or(Point::Auto, Point::At);
-    let opt = SlideOptions {
+    let opt = Options {
         params: SlideParams {
             count: a.count,
             half_window_s: a.half_window,
@@ -74,8 +74,5 @@ fn main() -> ExitCode {
         template: a.template,
         report: a.report,
     };
-    imutraj_core::cli::run("slide-segment", || {
-        opt.params.check()?;
-        slides_tool::run(a.input.as_deref(), &opt)
-    })
+    imutraj_core::cli::run("slide-segment", || tool::run(a.input.as_deref(), &opt).map(drop))
 }

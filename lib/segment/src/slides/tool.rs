@@ -1,4 +1,5 @@
-//! `slide-segment`: the stream side of [`super::slides`].
+//! `slide-segment`: the stream side of [`super`], the tool body [`run`] (options in,
+//! report out).
 //!
 //! Reads the whole run (the template needs every collision), writes every record back with
 //! `moving`, `movement`, `task` and `phase` appended: inside slide k, `moving` true,
@@ -10,14 +11,15 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::slides::{SlideParams, SlideSegmentation, segment};
+use super::{SlideParams, SlideSegmentation, segment};
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_core::schema;
 use imutraj_core::stream::{Record, Writer};
 
+/// Options of the `slide-segment` command.
 #[derive(Debug, Clone)]
-pub struct SlideOptions {
+pub struct Options {
     pub params: SlideParams,
     /// Vector field whose norm is matched (default `acc_free`).
     pub field: String,
@@ -26,8 +28,12 @@ pub struct SlideOptions {
     pub report: Option<PathBuf>,
 }
 
+/// The old name of [`Options`].
+pub type SlideOptions = Options;
+
+/// One slide of the report.
 #[derive(Debug, Serialize)]
-struct SlideRow {
+pub struct SlideRow {
     slide: usize,
     start_t: f64,
     end_t: f64,
@@ -39,10 +45,11 @@ struct SlideRow {
     r: f64,
 }
 
+/// The `--report` file.
 #[derive(Debug, Serialize)]
-struct Report<'a> {
+pub struct Report {
     tool: &'static str,
-    field: &'a str,
+    field: String,
     count: usize,
     records: usize,
     sample_interval_s: f64,
@@ -51,8 +58,9 @@ struct Report<'a> {
     slides: Vec<SlideRow>,
 }
 
+/// The template's points and the rules that placed them.
 #[derive(Debug, Serialize)]
-struct TemplateReport {
+pub struct TemplateReport {
     start_s: f64,
     end_s: f64,
     start_rule: &'static str,
@@ -68,7 +76,10 @@ struct TemplateReport {
     slides_averaged: usize,
 }
 
-pub fn run(input: Option<&Path>, opt: &SlideOptions) -> Result<()> {
+/// `slide-segment`: the records to stdout with their labels, the template and the report to
+/// their files when given; returns the report.
+pub fn run(input: Option<&Path>, opt: &Options) -> Result<Report> {
+    opt.params.check()?;
     let mut reader = cli::reader(input)?;
     let name = reader.name().to_owned();
     let recs = reader.read_all()?;
@@ -90,17 +101,17 @@ pub fn run(input: Option<&Path>, opt: &SlideOptions) -> Result<()> {
     let dt = uniform_step(&t).map_err(|(i, m)| Error::data_at(&name, recs[i].line_no, m))?;
     let seg = segment(&x, dt, &opt.params).map_err(|m| Error::data_in(&name, m))?;
     // The report borrows the records; it is made first so they can be written by value.
-    let rep = opt.report.as_ref().map(|_| report(&recs, &t, &seg, opt, dt));
+    let rep = report(&recs, &t, &seg, opt, dt);
     let mut out = cli::stdout_writer();
     write_labelled(recs, &seg, &mut out)?;
     out.flush()?;
     if let Some(path) = &opt.template {
         write_template(path, &seg)?;
     }
-    if let (Some(path), Some(rep)) = (&opt.report, rep) {
+    if let Some(path) = &opt.report {
         cli::write_json(path, &rep)?;
     }
-    Ok(())
+    Ok(rep)
 }
 
 /// The median step, after checking every step is within 10 % of it (the template is
@@ -167,17 +178,11 @@ fn write_template(path: &Path, seg: &SlideSegmentation) -> Result<()> {
     w.flush()
 }
 
-fn report<'a>(
-    recs: &[Record],
-    t: &[f64],
-    seg: &SlideSegmentation,
-    opt: &'a SlideOptions,
-    dt: f64,
-) -> Report<'a> {
+fn report(recs: &[Record], t: &[f64], seg: &SlideSegmentation, opt: &Options, dt: f64) -> Report {
     let tpl = &seg.template;
     Report {
         tool: "slide-segment",
-        field: &opt.field,
+        field: opt.field.clone(),
         count: opt.params.count,
         records: recs.len(),
         sample_interval_s: dt,
