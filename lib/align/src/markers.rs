@@ -3,10 +3,12 @@
 //!
 //! A scanner of its own beside `imutraj_core::stream`'s, because mocap files carry many
 //! markers a frame of which vicon-align wants three or four: this one skips the others
-//! unparsed and reads the wanted ones in one scan, without building a record (the core's
-//! `Record::parse` of the object, then `vec3` per marker, costs more — issue 22 measured it;
-//! docs/vicon-align.md). It never decides an error: anything outside its narrow syntax goes
-//! to the record parser or serde_json, which give the message.
+//! unparsed and reads the wanted ones in one scan, without building a record. Going through
+//! the core's public record API instead (`Record::parse` of the object, then `raw`/`vec3`
+//! per marker, and `Record::vec3` for the IMU's vectors) cost 16 % more CPU time on
+//! `bench/align.sh`'s input (issue 22: best of 4, 2.84 s against 2.44 s), over the 3 %
+//! allowed. It never decides an error: anything outside its narrow syntax goes to the
+//! record parser or serde_json, which give the message.
 
 use imutraj_core::stream::Record;
 
