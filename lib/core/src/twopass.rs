@@ -127,3 +127,25 @@ impl SecondPass {
 pub fn changed(input: &str) -> Error {
     Error::data_in(input.to_owned(), "the input changed while it was being read")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_copy_gives_the_records_again_with_their_bytes() {
+        let mut keep = FirstPass::new(None, "imutraj-twopass-test").unwrap().counting_bytes();
+        let lines = [r#"{"t":0,"a":[1,2,3]}"#, r#"{"t":0.5,"b":null}"#];
+        for l in lines {
+            keep.keep(&Record::parse(l.to_owned()).unwrap()).unwrap();
+        }
+        let again = keep.finish().unwrap();
+        assert_eq!(again.text_bytes(), lines.iter().map(|l| l.len() as u64).sum::<u64>());
+        let mut src = again.lines("<stdin>").unwrap();
+        for l in lines {
+            assert_eq!(src.next_line().unwrap(), Some(l.as_bytes()));
+        }
+        assert_eq!(src.next_line().unwrap(), None);
+        assert!(changed("x").to_string().contains("the input changed"));
+    }
+}

@@ -1,8 +1,8 @@
-//! Every median of the pipeline, each with its stated convention, so that no stage grows a
-//! copy of its own:
+//! The medians of the alignment and segmentation stages, each with its stated convention,
+//! so that no stage grows a copy of its own:
 //! - [`upper`] / [`step`]: the element of rank ⌊n/2⌋ in `f64::total_cmp` order (the upper
-//!   median for an even count) — the sampling interval of a clock (vicon-align, the task
-//!   split's rate, slide-segment's grid); [`MedianDt`] is the same in bounded memory.
+//!   median for an even count) — the sampling interval of a clock (vicon-align,
+//!   dynamos-segment's sampling rate, slide-segment's grid); [`MedianDt`] is the same in bounded memory.
 //! - [`matlab`] / [`matlab_counts`]: MATLAB's `median` (the mean of the two middle values
 //!   for an even count) — where the thesis's code relies on it (DynAMoS movement durations,
 //!   the task split, the slide template's levels).
