@@ -1,9 +1,8 @@
 //! The `vicon-align` tool body: options in, the IMU stream and the mocap file read, the
 //! records written, the report out. The steps of [`align_with`], each a function here or
-//! in [`super::pass2`]: the two inputs read at once ([`read_inputs`]), the IMU's median
-//! interval and gap rule, the clock ([`estimate_clock`]), the IMU clock gaps listed
-//! ([`list_clock_gaps`]), one record per covered mocap frame ([`super::pass2::write_frames`]),
-//! the report ([`make_report`]).
+//! in `pass2`: the two inputs read at once (`read_inputs`), the IMU's median interval and
+//! gap rule, the clock (`estimate_clock`), the IMU clock gaps listed (`list_clock_gaps`),
+//! one record per covered mocap frame (`pass2::write_frames`), the report (`make_report`).
 
 use std::io::{BufRead, Write};
 use std::path::Path;

@@ -20,7 +20,8 @@
 //!   re-parsed only when it already carries one of the four output fields (a second run),
 //!   which are then replaced in place.
 //!
-//! The files: [`recording`] (the two passes and Ω), [`report`] (the `--report` file);
+//! The files: `recording` ([`Recording`]: the two passes and Ω), `report` ([`Report`]:
+//! the `--report` file);
 //! here, the tool body [`run`] (options in, report out, warnings to a sink).
 
 mod recording;
