@@ -4,7 +4,8 @@
 //! record model and its reader and writer (`stream`), the number formatting and parsing they
 //! share (`number`), the field names and constants of the schema (`schema`), the error type
 //! with its `input:line` shape and exit statuses (`error`), temporary spill files of numbers
-//! (`spill`) and the shared `main` of every tool (`cli`). It knows no algorithm: the stage
+//! (`spill`), an input read twice in bounded memory (`twopass`), Markdown tables (`table`)
+//! and the shared `main` of every tool (`cli`). It knows no algorithm: the stage
 //! crates depend on it, never the other way round.
 
 pub mod cli;
@@ -14,6 +15,7 @@ pub mod schema;
 pub mod spill;
 pub mod stream;
 pub mod table;
+pub mod twopass;
 
 pub use error::{Error, Result};
 pub use stream::{Reader, Record, Writer};
