@@ -1,8 +1,9 @@
-//! The medians of the alignment and segmentation stages, each with its stated convention,
-//! so that no stage grows a copy of its own:
+//! The medians of every stage, each with its stated convention, so that no stage grows a
+//! copy of its own:
 //! - [`upper`] / [`step`]: the element of rank ⌊n/2⌋ in `f64::total_cmp` order (the upper
 //!   median for an even count) — the sampling interval of a clock (vicon-align,
-//!   dynamos-segment's sampling rate, slide-segment's grid); [`MedianDt`] is the same in bounded memory.
+//!   dynamos-segment's sampling rate, slide-segment's grid, score's segment comparison,
+//!   the simulator's mocap frames); [`MedianDt`] is the same in bounded memory.
 //! - [`matlab`] / [`matlab_counts`]: MATLAB's `median` (the mean of the two middle values
 //!   for an even count) — where the thesis's code relies on it (DynAMoS movement durations,
 //!   the task split, the slide template's levels).

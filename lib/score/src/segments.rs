@@ -13,6 +13,7 @@ use serde::Serialize;
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_core::schema;
+use imutraj_math::median;
 
 #[derive(Debug, Clone)]
 pub struct SegmentOptions {
@@ -66,8 +67,7 @@ fn spans(path: Option<&Path>, field: &str, map: (f64, f64)) -> Result<(BTreeMap<
             m.entry(k).and_modify(|s| s[1] = t).or_insert([t, t]);
         }
     }
-    steps.sort_by(f64::total_cmp);
-    let dt = steps.get(steps.len() / 2).copied().unwrap_or(f64::NAN);
+    let dt = median::upper(&mut steps).unwrap_or(f64::NAN);
     Ok((m, dt))
 }
 

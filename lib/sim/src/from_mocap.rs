@@ -31,6 +31,7 @@ use super::write::{Recording, Trajectory, write_recording};
 use super::{Common, Summary};
 use imutraj_core::error::{Error, Result};
 use imutraj_math::filter::Lowpass;
+use imutraj_math::median;
 
 /// Duration of the smooth stop / start of the time warp, s.
 pub const RAMP_S: f64 = 0.4;
@@ -320,9 +321,7 @@ pub fn build(frames: &Frames, o: &Opts, name: &str) -> Result<(Cluster, Value)> 
         }
     }
     let t = &frames.t[first..=last];
-    let mut dts: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    dts.sort_by(f64::total_cmp);
-    let dt = dts[dts.len() / 2];
+    let dt = median::step(t).ok_or_else(|| Error::data_in(name, "fewer than two mocap frames"))?;
     if let Some(i) = t.windows(2).position(|w| ((w[1] - w[0]) - dt).abs() > 0.01 * dt) {
         return Err(Error::data_in(
             name,
