@@ -4,7 +4,7 @@
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 
 use serde::Serialize;
@@ -12,6 +12,9 @@ use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Kind, Result};
 use crate::stream::{Reader, Writer};
+
+pub use crate::lines::{LineMap, Lines};
+pub use crate::temp::TempFile;
 
 /// Name error messages use for standard input.
 pub const STDIN: &str = "<stdin>";
@@ -94,7 +97,6 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
     })
 }
 
-/// Write a JSON report, pretty-printed with a final newline; same value, same bytes.
 /// Run a stream filter: `input` (`None` = stdin) through `process` to stdout, then its
 /// report to `report` when one is asked for (a failed run writes no report).
 pub fn filter<T: Serialize>(
@@ -113,6 +115,7 @@ pub fn filter<T: Serialize>(
     Ok(())
 }
 
+/// Write a JSON report, pretty-printed with a final newline; same value, same bytes.
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
     let name = path.display().to_string();
     let mut text = serde_json::to_string_pretty(value).map_err(|e| Error::data(e.to_string()))?;
@@ -121,93 +124,8 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
     f.write_all(text.as_bytes()).map_err(|e| Error::io(name, &e))
 }
 
-/// A temporary file in the system's temporary directory, removed when dropped (a tool's
-/// second pass over a stream that came on standard input).
-pub struct TempFile {
-    path: PathBuf,
-}
-
-impl TempFile {
-    /// Create `<tmp>/<prefix>-<pid>-<nanos>.ndjson` and a buffered writer on it.
-    pub fn create(prefix: &str) -> Result<(TempFile, BufWriter<File>)> {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0);
-        let path = std::env::temp_dir().join(format!("{prefix}-{}-{nanos}.ndjson", std::process::id()));
-        let f = File::create(&path).map_err(|e| Error::io(path.display().to_string(), &e))?;
-        Ok((TempFile { path }, BufWriter::with_capacity(1 << 16, f)))
-    }
-
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-}
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
 /// The path of an input that can be read a second time: a regular file (not `-`, not a
 /// pipe or a process substitution).
 pub fn rereadable(path: Option<&Path>) -> Option<&Path> {
     path.filter(|p| p.as_os_str() != "-" && std::fs::metadata(p).is_ok_and(|m| m.is_file()))
-}
-
-/// Lines of a stream read a second time, as [`crate::stream::Reader`] splits them: the
-/// newline (and a `\r` before it) removed, blank lines skipped, surrounding whitespace
-/// trimmed (what [`crate::stream::Record::write_to`] writes for an unchanged record).
-pub struct Lines<R> {
-    src: R,
-    name: String,
-    buf: Vec<u8>,
-}
-
-impl<R: BufRead> Lines<R> {
-    pub fn new(src: R, name: impl Into<String>) -> Self {
-        Lines { src, name: name.into(), buf: Vec::with_capacity(1 << 10) }
-    }
-
-    /// The next non-blank line, trimmed; `None` at the end.
-    pub fn next_line(&mut self) -> Result<Option<&[u8]>> {
-        loop {
-            self.buf.clear();
-            let n = crate::stream::read_line(&mut self.src, &mut self.buf, usize::MAX)
-                .map_err(|e| Error::io(self.name.clone(), &e))?;
-            if n == 0 {
-                return Ok(None);
-            }
-            if !self.buf.iter().all(|b| b.is_ascii_whitespace()) {
-                return Ok(Some(self.buf.trim_ascii()));
-            }
-        }
-    }
-}
-
-/// Input line numbers of a stream's records in a few bytes: a mark `(record, line)` at the
-/// first record and after each skipped blank line; record `i` of the last mark `(s, l)` at or
-/// before it is on line `l + i − s`.
-#[derive(Debug, Clone, Default)]
-pub struct LineMap {
-    marks: Vec<(usize, usize)>,
-}
-
-impl LineMap {
-    /// Record `i` (pushed in order, 0, 1, 2, …) is on `line`.
-    pub fn push(&mut self, i: usize, line: usize) {
-        if self.marks.last().is_none_or(|&(s, l)| l + (i - s) != line) {
-            self.marks.push((i, line));
-        }
-    }
-
-    /// Input line of record `i` (0 when unknown).
-    pub fn line_of(&self, i: usize) -> usize {
-        let k = self.marks.partition_point(|&(s, _)| s <= i);
-        match k.checked_sub(1).and_then(|k| self.marks.get(k)) {
-            Some(&(s, l)) => l + (i - s),
-            None => 0,
-        }
-    }
 }

@@ -3,16 +3,20 @@
 //! A stream is NDJSON, one sample per line, SI units (`docs/schema.md`). This crate owns the
 //! record model and its reader and writer (`stream`), the number formatting and parsing they
 //! share (`number`), the field names and constants of the schema (`schema`), the error type
-//! with its `input:line` shape and exit statuses (`error`), temporary spill files of numbers
+//! with its `input:line` shape and exit statuses (`error`), the line splitter under the
+//! reader and second passes (`lines`), temporary files (`temp`), spill files of numbers
 //! (`spill`) and the shared `main` of every tool (`cli`). It knows no algorithm: the stage
-//! crates depend on it, never the other way round.
+//! crates depend on it, never the other way round. Inside it the modules depend one way:
+//! error ← number ← lines, temp ← stream ← spill ← cli.
 
 pub mod cli;
 pub mod error;
+pub mod lines;
 pub mod number;
 pub mod schema;
 pub mod spill;
 pub mod stream;
+pub mod temp;
 
 pub use error::{Error, Result};
 pub use stream::{Reader, Record, Writer};

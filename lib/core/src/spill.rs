@@ -22,8 +22,8 @@ use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::cli::TempFile;
 use crate::error::{Error, Result};
+use crate::temp::TempFile;
 
 /// Records in a block of the readers and of the cache.
 pub const BLOCK: usize = 4096;

@@ -1063,38 +1063,6 @@ fn json_msg(e: serde_json::Error) -> String {
     }
 }
 
-/// `BufRead::read_until(b'\n')` of at most `limit` bytes (as through `Read::take`), the
-/// newline found with `memchr`'s SIMD search; the number of bytes appended to `buf`.
-pub(crate) fn read_line<R: BufRead + ?Sized>(
-    src: &mut R,
-    buf: &mut Vec<u8>,
-    limit: usize,
-) -> std::io::Result<usize> {
-    let mut n = 0;
-    while n < limit {
-        let avail = match src.fill_buf() {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(e),
-        };
-        if avail.is_empty() {
-            break;
-        }
-        let window = &avail[..avail.len().min(limit - n)];
-        let (take, done) = match memchr::memchr(b'\n', window) {
-            Some(k) => (k + 1, true),
-            None => (window.len(), false),
-        };
-        buf.extend_from_slice(&window[..take]);
-        src.consume(take);
-        n += take;
-        if done {
-            break;
-        }
-    }
-    Ok(n)
-}
-
 /// Reads records from a `BufRead`, one per line, with exact line numbers.
 pub struct Reader<R> {
     src: R,
@@ -1159,7 +1127,7 @@ impl<R: BufRead> Reader<R> {
         loop {
             self.buf.clear();
             let limit = self.max_line.saturating_add(1);
-            let n = read_line(&mut self.src, &mut self.buf, limit)
+            let n = crate::lines::read_line(&mut self.src, &mut self.buf, limit)
                 .map_err(|e| Error::io(self.name.clone(), &e))?;
             if n == 0 {
                 return Ok(None);
@@ -1382,25 +1350,7 @@ mod tests {
     }
 
     #[test]
-    fn lines_split_across_reads_and_at_the_length_limit() {
-        // `read_line` against `Read::take` + `read_until` on every limit, through buffers of
-        // 1, 2, 3 and 64 bytes (a line then spans several `fill_buf` calls).
-        let text = b"{\"t\":1}\r\n\n  \n{\"t\":2,\"a\":[1,2]}\n{\"t\":3}";
-        for cap in [1, 2, 3, 64] {
-            for limit in 1..text.len() + 2 {
-                let mut a = std::io::BufReader::with_capacity(cap, &text[..]);
-                let mut b = &text[..];
-                loop {
-                    let (mut x, mut y) = (Vec::new(), Vec::new());
-                    let n = read_line(&mut a, &mut x, limit).unwrap();
-                    let m = std::io::Read::take(&mut b, limit as u64).read_until(b'\n', &mut y).unwrap();
-                    assert_eq!((n, &x), (m, &y), "cap {cap} limit {limit}");
-                    if n == 0 {
-                        break;
-                    }
-                }
-            }
-        }
+    fn lines_at_the_length_limit() {
         let line = "{\"t\":0}";
         let at = |max: usize| {
             Reader::new(format!("{line}\n").as_bytes(), "in").max_line(max).read_all().map(|v| v.len())
