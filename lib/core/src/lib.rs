@@ -16,6 +16,7 @@ pub mod number;
 pub mod schema;
 pub mod spill;
 pub mod stream;
+pub mod stream_tool;
 pub mod temp;
 
 pub use error::{Error, Result};

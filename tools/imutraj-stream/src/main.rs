@@ -30,7 +30,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let args = Args::parse();
     imutraj_core::cli::run("imutraj-stream", || match args.cmd {
-        Cmd::Cat { input } => imutraj_core::stream::tools::cat(input.as_deref()),
-        Cmd::Count { input } => imutraj_core::stream::tools::count(input.as_deref()),
+        Cmd::Cat { input } => imutraj_core::stream_tool::cat(input.as_deref()),
+        Cmd::Count { input } => imutraj_core::stream_tool::count(input.as_deref()),
     })
 }
