@@ -103,11 +103,6 @@ impl Clone for Record {
     }
 }
 
-thread_local! {
-    /// Where the last key of each [`key_bit`] slot was found ([`Record::find`]).
-    static FIELD_HINTS: [std::cell::Cell<u8>; 64] = const { [const { std::cell::Cell::new(0) }; 64] };
-}
-
 /// A key's bit in [`Record::key_bits`]: a 6-bit hash of its length and first, middle and
 /// last bytes (the fields of a zupt or vicon-align stream all have bits of their own).
 #[inline(always)]
@@ -163,6 +158,7 @@ impl Record {
         fallback::parse(line)
     }
 
+    #[inline]
     pub(super) fn bytes<'s>(&'s self, t: &'s Text) -> &'s [u8] {
         match t {
             Text::Line(r) => self.line.as_bytes().get(r.clone()).unwrap_or_default(),
@@ -171,6 +167,7 @@ impl Record {
         }
     }
 
+    #[inline]
     pub(super) fn text<'s>(&'s self, t: &'s Text) -> &'s str {
         match t {
             Text::Line(r) => self.line.get(r.clone()).unwrap_or_default(),
@@ -208,20 +205,10 @@ impl Record {
             return None;
         }
         let tag = key_tag(kb);
-        // The records of a stream share their layout, so a key is most often where it was
-        // in the last record looked at.
-        let slot = bit.trailing_zeros() as usize;
-        let hint = FIELD_HINTS.with(|h| h[slot].get()) as usize;
-        if let Some(f) = self.fields.get(hint)
-            && self.key_matches(f, key, tag)
-        {
-            return Some(hint);
-        }
-        let i = self.fields.iter().position(|f| self.key_matches(f, key, tag))?;
-        if let Ok(h) = u8::try_from(i) {
-            FIELD_HINTS.with(|hints| hints[slot].set(h));
-        }
-        Some(i)
+        // A plain scan: the tag is one compare a field, and a record has about a dozen. A
+        // hint of where each key was in the last record saved under 2 % of zupt's
+        // instructions and nothing elsewhere, not worth a thread-local.
+        self.fields.iter().position(|f| self.key_matches(f, key, tag))
     }
 }
 
