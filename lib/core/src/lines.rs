@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 
 /// `BufRead::read_until(b'\n')` of at most `limit` bytes (as through `Read::take`), the
 /// newline found with `memchr`'s SIMD search; the number of bytes appended to `buf`.
+#[inline]
 pub fn read_line<R: BufRead + ?Sized>(
     src: &mut R,
     buf: &mut Vec<u8>,
