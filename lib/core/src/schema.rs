@@ -16,7 +16,7 @@ pub const SUBJECT: &str = "subject";
 pub const TRIAL: &str = "trial";
 /// Calibration pose label (`x+ … z-`, `rot_x … rot_z`).
 pub const POSE: &str = "pose";
-/// Mocap markers: {name: [x,y,z] m | null}.
+/// Mocap markers: `{name: [x,y,z] m | null}`.
 pub const MARKERS: &str = "markers";
 /// vicon-align: reference (mocap) position of the cluster origin, m, lab frame.
 pub const REF_POS: &str = "ref_pos";
