@@ -9,9 +9,10 @@ use std::fs::File;
 use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::cli::{Lines, TempFile};
 use crate::error::{Error, Result};
+use crate::lines::Lines;
 use crate::stream::Record;
+use crate::temp::TempFile;
 
 /// Where pass 2 reads the records again.
 enum Source {
