@@ -2,7 +2,7 @@
 //! numbers, on disk), pass 2 reads the same records again to write them out with what
 //! pass 1 found (vicon-align, dynamos-segment). A regular file is simply opened again;
 //! anything else (standard input, a pipe) is copied record by record to a temporary file
-//! during pass 1 ([`crate::cli::TempFile`], removed when dropped). Pass 2 checks that it
+//! during pass 1 ([`crate::temp::TempFile`], removed when dropped). Pass 2 checks that it
 //! reads what pass 1 read: a mismatch is [`changed`], never a silent misalignment.
 
 use std::fs::File;
