@@ -285,15 +285,25 @@ pub struct FitOptions {
 }
 
 /// Accelerometer bias estimate of the `stancin` method.
+/// The `value(help)` lines are the one-line summaries `imu-calibrate fit --help` shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum AccBias {
     /// The thesis formula a₀ = (A_s+ + A_s−)·i/6: every component of the six means. A pose
     /// tilted by δ moves it by ≈ g·δ/6 (first order).
     #[default]
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "The thesis formula: mean of the six static means (sensitive to pose tilt, ≈ g·δ/6)")
+    )]
     SixMean,
     /// Starting from a₀, the b that makes every calibrated static mean have norm g,
     /// min Σ_p (‖(K·V)⁻¹(ā_p − b)‖ − g)² by Gauss–Newton: a tilt changes no norm, so this is
     /// insensitive to pose tilt to second order (like imucal's on-axis b_a).
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "Refined so every calibrated static mean has norm g (insensitive to pose tilt)")
+    )]
     Norm,
 }
 

@@ -15,8 +15,11 @@ use imutraj_core::schema::{ACC, G, GYR, MAG, POSE, SAT, T};
 
 /// Calibration method of `fit`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Method {
+    /// Stančin & Tomažič 2014 (thesis eqs. 2.1–2.5); writes an imutraj calibration
     Stancin,
+    /// Ferraris et al. 1995 as the imucal library computes it; writes an imucal 2.0 file
     Ferraris,
 }
 

@@ -33,6 +33,15 @@ pub enum MocapFormat {
     BroadMat,
 }
 
+/// `--format` of the tool: the error is a usage error naming the known formats.
+impl std::str::FromStr for MocapFormat {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        Self::parse(s)
+    }
+}
+
 impl MocapFormat {
     pub const NAMES: &'static [&'static str] = &["c3d", "nexus-csv", "marker-csv", "broad-mat"];
 
@@ -59,6 +68,15 @@ pub enum ImuFormat {
     Gaitmap,
     Imucal,
     BroadMat,
+}
+
+/// `--format` of the tool: the error is a usage error naming the known formats.
+impl std::str::FromStr for ImuFormat {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        Self::parse(s)
+    }
 }
 
 impl ImuFormat {
@@ -160,7 +178,7 @@ fn lines_of(path: &Path) -> Result<Lines<BufReader<File>>> {
 #[derive(Debug, Clone, Default)]
 pub struct MocapOptions {
     pub file: PathBuf,
-    pub format: Option<String>,
+    pub format: Option<MocapFormat>,
     pub markers: Option<String>,
     pub keep_prefix: bool,
     pub units: Option<String>,
@@ -171,8 +189,8 @@ pub struct MocapOptions {
 pub fn mocap_import<W: Write>(o: &MocapOptions, out: &mut Writer<W>) -> Result<()> {
     let path = o.file.as_path();
     let name = path.display().to_string();
-    let format = match &o.format {
-        Some(f) => MocapFormat::parse(f)?,
+    let format = match o.format {
+        Some(f) => f,
         None => match sniff(&head_of(path)?, path) {
             Sniffed::C3d => MocapFormat::C3d,
             Sniffed::Nexus => MocapFormat::NexusCsv,
@@ -289,7 +307,7 @@ fn write_markers<W: Write>(
 #[derive(Debug, Clone, Default)]
 pub struct ImuOptions {
     pub file: PathBuf,
-    pub format: Option<String>,
+    pub format: Option<ImuFormat>,
     pub columns: Option<String>,
     pub time: Option<String>,
     pub time_unit: Option<String>,
@@ -305,8 +323,8 @@ pub struct ImuOptions {
 pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
     let path = o.file.as_path();
     let name = path.display().to_string();
-    let format = match &o.format {
-        Some(f) => ImuFormat::parse(f)?,
+    let format = match o.format {
+        Some(f) => f,
         None => match sniff(&head_of(path)?, path) {
             Sniffed::Gaitmap => ImuFormat::Gaitmap,
             Sniffed::Imucal => ImuFormat::Imucal,

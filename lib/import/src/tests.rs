@@ -385,6 +385,6 @@ fn format_detection() {
     let e = run_imu(&imu(testdata("c3d/pc_int.c3d"))).unwrap_err();
     assert!(e.to_string().contains("use mocap-import"), "{e}");
     // --format forces: a Nexus file read as C3D is refused cleanly.
-    let o = MocapOptions { format: Some("c3d".into()), ..mocap(testdata("ue_adl/ADL001DR1_head.csv")) };
+    let o = MocapOptions { format: Some(MocapFormat::C3d), ..mocap(testdata("ue_adl/ADL001DR1_head.csv")) };
     assert!(run_mocap(&o).unwrap_err().to_string().contains("not a C3D file"));
 }

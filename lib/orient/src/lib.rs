@@ -33,11 +33,17 @@ use madgwick::{Madgwick, Step};
 use taskframe::RefFrame;
 
 /// How gravity is removed from the task-frame acceleration.
+///
+/// `orient --help` describes both values in the flag's own help, so the variants carry no
+/// clap help of their own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Gravity {
     /// Subtract the mean task-frame acceleration over the task window (the thesis).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Mean,
     /// Subtract `g` along +z.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Model,
 }
 

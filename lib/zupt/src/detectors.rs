@@ -15,6 +15,7 @@
 
 /// Which statistic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Detector {
     Shoe,
     Are,

@@ -20,13 +20,20 @@ use imutraj_core::stream::{Reader, Record, Writer};
 use detectors::{Detector, Params};
 
 /// Where the zero-velocity samples come from.
+///
+/// `zupt --help` describes the values in the flag's own help, so the variants carry no clap
+/// help of their own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum ZvSource {
     /// `phase` when the stream has it, otherwise the detector.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Auto,
     /// Labels: `phase == 0` (or null) is at rest.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Phase,
     /// Skog detector on `acc` and `gyr`.
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     Detector,
 }
 

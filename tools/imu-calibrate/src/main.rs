@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use imutraj_calib::AccBias;
 use imutraj_calib::tools::{self, ApplyArgs, FitArgs, Method};
 
@@ -17,22 +17,6 @@ struct Args {
     cmd: Cmd,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum MethodArg {
-    /// Stančin & Tomažič 2014 (thesis eqs. 2.1–2.5); writes an imutraj calibration
-    Stancin,
-    /// Ferraris et al. 1995 as the imucal library computes it; writes an imucal 2.0 file
-    Ferraris,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum AccBiasArg {
-    /// The thesis formula: mean of the six static means (sensitive to pose tilt, ≈ g·δ/6)
-    SixMean,
-    /// Refined so every calibrated static mean has norm g (insensitive to pose tilt)
-    Norm,
-}
-
 #[derive(Subcommand)]
 enum Cmd {
     /// Fit a calibration from a session labelled with `pose` (x+ x- y+ y- z+ z- static,
@@ -42,7 +26,7 @@ enum Cmd {
         input: Option<PathBuf>,
         /// Calibration method
         #[arg(long, value_enum, default_value = "stancin")]
-        method: MethodArg,
+        method: Method,
         /// JSON file of sample ranges {name: [start, end]} (0-based, end exclusive; imucal's
         /// {name: {"start":…,"end":…}} too; names x+ … rot_z or x_p … z_rot) instead of `pose`
         #[arg(long, value_name = "FILE")]
@@ -57,7 +41,7 @@ enum Cmd {
         rate: Option<f64>,
         /// Accelerometer bias of the stancin method (ferraris always uses imucal's on-axis b_a)
         #[arg(long, value_enum, default_value = "six-mean")]
-        acc_bias: AccBiasArg,
+        acc_bias: AccBias,
         /// Calibration file to write
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
@@ -84,21 +68,9 @@ enum Cmd {
 fn main() -> ExitCode {
     let args = Args::parse();
     imutraj_core::cli::run("imu-calibrate", || match args.cmd {
-        Cmd::Fit { input, method, regions, angle, rate, acc_bias, out } => tools::fit(&FitArgs {
-            input,
-            method: match method {
-                MethodArg::Stancin => Method::Stancin,
-                MethodArg::Ferraris => Method::Ferraris,
-            },
-            regions,
-            angle_deg: angle,
-            rate_hz: rate,
-            acc_bias: match acc_bias {
-                AccBiasArg::SixMean => AccBias::SixMean,
-                AccBiasArg::Norm => AccBias::Norm,
-            },
-            out,
-        }),
+        Cmd::Fit { input, method, regions, angle, rate, acc_bias, out } => {
+            tools::fit(&FitArgs { input, method, regions, angle_deg: angle, rate_hz: rate, acc_bias, out })
+        }
         Cmd::Apply { input, cal, full_scale_acc, full_scale_gyr, report } => tools::apply(&ApplyArgs {
             input,
             cal,

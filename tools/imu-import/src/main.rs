@@ -56,7 +56,7 @@ fn main() -> ExitCode {
     imutraj_core::cli::run("imu-import", || {
         let o = imutraj_import::ImuOptions {
             file: a.file,
-            format: a.format,
+            format: a.format.as_deref().map(str::parse).transpose()?,
             columns: a.columns,
             time: a.time,
             time_unit: a.time_unit,

@@ -40,7 +40,7 @@ fn main() -> ExitCode {
     imutraj_core::cli::run("mocap-import", || {
         let o = imutraj_import::MocapOptions {
             file: a.file,
-            format: a.format,
+            format: a.format.as_deref().map(str::parse).transpose()?,
             markers: a.markers,
             keep_prefix: a.keep_prefix,
             units: a.units,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 use imutraj_orient::fixed::FixedOptions;
 use imutraj_orient::{Gravity, Options};
 
@@ -35,8 +35,8 @@ struct Args {
     no_gyro_bias: bool,
     /// Gravity removal: `mean` subtracts the task-frame acceleration's mean over the task
     /// (the thesis), `model` subtracts g along +z.
-    #[arg(long, value_enum, default_value_t = GravityArg::Mean)]
-    gravity: GravityArg,
+    #[arg(long, value_enum, default_value_t = Gravity::Mean)]
+    gravity: Gravity,
     /// Gravity for `--gravity model`, m/s².
     #[arg(long, default_value_t = imutraj_core::schema::G)]
     g: f64,
@@ -63,12 +63,6 @@ struct Args {
     report: Option<PathBuf>,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum GravityArg {
-    Mean,
-    Model,
-}
-
 fn main() -> ExitCode {
     let a = Args::parse();
     if let Some(window_s) = a.fixed_frame {
@@ -80,10 +74,7 @@ fn main() -> ExitCode {
         marg: a.marg,
         use_mag: !a.no_mag,
         gyro_bias: !a.no_gyro_bias,
-        gravity: match a.gravity {
-            GravityArg::Mean => Gravity::Mean,
-            GravityArg::Model => Gravity::Model,
-        },
+        gravity: a.gravity,
         g: a.g,
         static_gyr: a.static_gyr,
         static_max: a.static_max,

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 use imutraj_zupt::detectors::{Detector, Params};
 use imutraj_zupt::{Options, ZvSource};
 
@@ -22,14 +22,14 @@ struct Args {
     /// Input stream (default: standard input).
     input: Option<PathBuf>,
     /// Where zero velocity comes from: `auto` uses `phase` when the stream has it.
-    #[arg(long, value_enum, default_value_t = ZvArg::Auto)]
-    zero_velocity: ZvArg,
+    #[arg(long, value_enum, default_value_t = ZvSource::Auto)]
+    zero_velocity: ZvSource,
     /// Remove the residual velocity linearly over each dynamic interval.
     #[arg(long)]
     linear: bool,
     /// Zero-velocity detector (Skog et al. 2010).
-    #[arg(long, value_enum, default_value_t = DetArg::Shoe)]
-    detector: DetArg,
+    #[arg(long, value_enum, default_value_t = Detector::Shoe)]
+    detector: Detector,
     /// Detector window W, samples (centred).
     #[arg(long, default_value_t = 11)]
     window: usize,
@@ -57,36 +57,12 @@ struct Args {
     report: Option<PathBuf>,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum ZvArg {
-    Auto,
-    Phase,
-    Detector,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum DetArg {
-    Shoe,
-    Are,
-    Mv,
-    Mag,
-}
-
 fn main() -> ExitCode {
     let a = Args::parse();
     let opt = Options {
-        zv: match a.zero_velocity {
-            ZvArg::Auto => ZvSource::Auto,
-            ZvArg::Phase => ZvSource::Phase,
-            ZvArg::Detector => ZvSource::Detector,
-        },
+        zv: a.zero_velocity,
         detector: Params {
-            kind: match a.detector {
-                DetArg::Shoe => Detector::Shoe,
-                DetArg::Are => Detector::Are,
-                DetArg::Mv => Detector::Mv,
-                DetArg::Mag => Detector::Mag,
-            },
+            kind: a.detector,
             window: a.window,
             threshold: a.threshold,
             sigma_a: a.sigma_a,
