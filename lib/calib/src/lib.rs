@@ -4,7 +4,7 @@
 
 pub mod fit;
 pub mod model;
-pub mod tools;
+pub mod tool;
 
 #[cfg(test)]
 mod tests;

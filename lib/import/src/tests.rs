@@ -7,6 +7,7 @@ use serde_json::Value;
 
 use super::*;
 use imutraj_core::error::Error;
+use imutraj_core::stream::Writer;
 
 fn testdata(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/import").join(p)

@@ -1,17 +1,18 @@
 //! `orient` on a known motion (synth.rs): convention, task frame, bias, gravity, gaps.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use serde_json::Value;
 
 use super::synth::{self, N};
 use super::*;
-use imutraj_core::stream::Reader;
+use imutraj_core::stream::{Reader, Writer};
+use imutraj_math::rot;
 
 pub(crate) fn run_orient(input: &str, opt: &Options) -> Result<(Vec<Value>, Report)> {
     let mut out = Vec::new();
     let rep = {
         let mut r = Reader::new(input.as_bytes(), "in");
-        process(&mut r, Writer::new(&mut out, "<stdout>"), opt)?
+        process(&mut r, Writer::new(&mut out, "<stdout>"), opt, &mut |_| {})?
     };
     let recs = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     Ok((recs, rep))

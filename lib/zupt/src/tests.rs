@@ -4,7 +4,7 @@ use nalgebra::Vector3;
 use serde_json::Value;
 
 use super::*;
-use imutraj_core::stream::Reader;
+use imutraj_core::stream::{Reader, Writer};
 use imutraj_orient::synth::{self, N};
 use imutraj_orient::{self as orient, Gravity};
 
@@ -12,7 +12,7 @@ fn run_zupt(input: &str, opt: &Options) -> Result<(Vec<Value>, Report)> {
     let mut out = Vec::new();
     let rep = {
         let mut r = Reader::new(input.as_bytes(), "in");
-        process(&mut r, Writer::new(&mut out, "<stdout>"), opt)?
+        process(&mut r, Writer::new(&mut out, "<stdout>"), opt, &mut |_| {})?
     };
     let recs = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     Ok((recs, rep))
@@ -24,7 +24,7 @@ fn oriented(g_true: f64, labels: bool) -> String {
     let mut out = Vec::new();
     {
         let mut r = Reader::new(m.ndjson(labels, g_true).into_bytes().leak() as &[u8], "in");
-        orient::process(&mut r, Writer::new(&mut out, "<stdout>"), &opt).unwrap();
+        orient::process(&mut r, Writer::new(&mut out, "<stdout>"), &opt, &mut |_| {}).unwrap();
     }
     String::from_utf8(out).unwrap()
 }

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use imutraj_calib::AccBias;
-use imutraj_calib::tools::{self, ApplyArgs, FitArgs, Method};
+use imutraj_calib::tool::{self, ApplyArgs, FitArgs, Method};
 
 /// Calibrate an IMU: fit a calibration from a calibration session, apply it to a stream
 /// (NDJSON, SI units; see docs/imu-calibrate.md)
@@ -67,16 +67,20 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    let mut warn = |w: &str| eprintln!("imu-calibrate: warning: {w}");
     imutraj_core::cli::run("imu-calibrate", || match args.cmd {
         Cmd::Fit { input, method, regions, angle, rate, acc_bias, out } => {
-            tools::fit(&FitArgs { input, method, regions, angle_deg: angle, rate_hz: rate, acc_bias, out })
+            let opt = FitArgs { method, regions, angle_deg: angle, rate_hz: rate, acc_bias, out };
+            tool::fit(input.as_deref(), &opt, &mut warn)
         }
-        Cmd::Apply { input, cal, full_scale_acc, full_scale_gyr, report } => tools::apply(&ApplyArgs {
-            input,
-            cal,
-            full_scale_acc_g: full_scale_acc,
-            full_scale_gyr_dps: full_scale_gyr,
-            report,
-        }),
+        Cmd::Apply { input, cal, full_scale_acc, full_scale_gyr, report } => {
+            let opt = ApplyArgs {
+                cal,
+                full_scale_acc_g: full_scale_acc,
+                full_scale_gyr_dps: full_scale_gyr,
+                report,
+            };
+            tool::apply(input.as_deref(), &opt).map(drop)
+        }
     })
 }

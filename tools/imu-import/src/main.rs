@@ -67,6 +67,6 @@ fn main() -> ExitCode {
             regions: a.regions,
             sensor: a.sensor,
         };
-        imutraj_import::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
+        imutraj_import::tool::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }

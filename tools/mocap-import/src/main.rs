@@ -46,6 +46,6 @@ fn main() -> ExitCode {
             units: a.units,
             rate: a.rate,
         };
-        imutraj_import::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
+        imutraj_import::tool::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }

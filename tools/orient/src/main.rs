@@ -82,5 +82,8 @@ fn main() -> ExitCode {
         allow_saturated: a.allow_saturated,
         report: a.report,
     };
-    imutraj_core::cli::run("orient", || imutraj_orient::run(a.input.as_deref(), &opt))
+    let mut warn = |w: &str| eprintln!("orient: {w}");
+    imutraj_core::cli::run("orient", || {
+        imutraj_orient::tool::run(a.input.as_deref(), &opt, &mut warn).map(drop)
+    })
 }

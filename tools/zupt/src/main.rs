@@ -74,5 +74,6 @@ fn main() -> ExitCode {
         allow_saturated: a.allow_saturated,
         report: a.report,
     };
-    imutraj_core::cli::run("zupt", || imutraj_zupt::run(a.input.as_deref(), &opt))
+    let mut warn = |w: &str| eprintln!("zupt: {w}");
+    imutraj_core::cli::run("zupt", || imutraj_zupt::tool::run(a.input.as_deref(), &opt, &mut warn).map(drop))
 }

@@ -1,6 +1,7 @@
-//! Bodies of `imu-calibrate fit` and `imu-calibrate apply`.
+//! Bodies of `imu-calibrate fit` and `imu-calibrate apply`. The fit's warnings go to the
+//! caller's `diag` sink, also when the fit is then refused (so they explain the refusal).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -26,7 +27,6 @@ pub enum Method {
 /// Flags of `imu-calibrate fit`.
 #[derive(Debug, Clone)]
 pub struct FitArgs {
-    pub input: Option<PathBuf>,
     pub method: Method,
     pub regions: Option<PathBuf>,
     pub angle_deg: f64,
@@ -35,12 +35,9 @@ pub struct FitArgs {
     pub out: PathBuf,
 }
 
-fn warn(w: &str) {
-    eprintln!("imu-calibrate: warning: {w}");
-}
-
-/// `fit`: read a calibration session, write the calibration file.
-pub fn fit(a: &FitArgs) -> Result<()> {
+/// `fit`: read a calibration session (`input`, `None` = stdin), write the calibration file;
+/// warnings about the fit to `diag`.
+pub fn fit(input: Option<&Path>, a: &FitArgs, diag: &mut dyn FnMut(&str)) -> Result<()> {
     if !a.angle_deg.is_finite() || a.angle_deg == 0.0 {
         return Err(Error::usage("--angle must be a non-zero number of degrees"));
     }
@@ -49,8 +46,8 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     {
         return Err(Error::usage("--rate must be a positive number of Hz"));
     }
-    let mut reader = cli::reader(a.input.as_deref())?;
-    let name = cli::input_name(a.input.as_deref());
+    let mut reader = cli::reader(input)?;
+    let name = cli::input_name(input);
     let mut s = Session::default();
     let mut labels = Vec::new();
     while let Some(rec) = reader.next_record()? {
@@ -81,7 +78,7 @@ pub fn fit(a: &FitArgs) -> Result<()> {
     let warnings = match a.method {
         Method::Stancin => {
             let (file, w) = fit_stancin(&s, &regions, &opt).map_err(|e| e.in_input(name.clone()))?;
-            write_fit(&a.out, &file, &w, &name)?;
+            write_fit(&a.out, &file, &w, &name, diag)?;
             w
         }
         Method::Ferraris => {
@@ -95,12 +92,12 @@ pub fn fit(a: &FitArgs) -> Result<()> {
             );
             let (file, w) = fit_ferraris(&s, &regions, &opt, Unit::MPerS2, Unit::RadPerS, Some(comment))
                 .map_err(|e| e.in_input(name.clone()))?;
-            write_fit(&a.out, &file, &w, &name)?;
+            write_fit(&a.out, &file, &w, &name, diag)?;
             w
         }
     };
     for w in &warnings {
-        warn(w);
+        diag(w);
     }
     Ok(())
 }
@@ -109,11 +106,17 @@ pub fn fit(a: &FitArgs) -> Result<()> {
 /// the plausibility bounds of `Calibration::plausibility`): then the fit's warnings and the
 /// reason are printed and nothing is written (exit 1). A fit that bad comes from wrong pose
 /// labels or regions, a sensor that moved during a static pose, or a wrong --angle.
-fn write_fit<T: Serialize>(out: &std::path::Path, file: &T, warnings: &[String], input: &str) -> Result<()> {
+fn write_fit<T: Serialize>(
+    out: &Path,
+    file: &T,
+    warnings: &[String],
+    input: &str,
+    diag: &mut dyn FnMut(&str),
+) -> Result<()> {
     let v = serde_json::to_value(file).map_err(|e| Error::data_in(input, e.to_string()))?;
     if let Err(e) = Calibration::from_value(&v, &out.display().to_string()) {
         for w in warnings {
-            warn(w);
+            diag(w);
         }
         return Err(Error::data_in(
             input,
@@ -131,7 +134,6 @@ fn write_fit<T: Serialize>(out: &std::path::Path, file: &T, warnings: &[String],
 /// Flags of `imu-calibrate apply`.
 #[derive(Debug, Clone)]
 pub struct ApplyArgs {
-    pub input: Option<PathBuf>,
     pub cal: PathBuf,
     pub full_scale_acc_g: Option<f64>,
     pub full_scale_gyr_dps: Option<f64>,
@@ -142,20 +144,23 @@ pub struct ApplyArgs {
 /// converter tops out at 32767/32768 of the range and a 12-bit one at 2047/2048, both above.
 pub const SAT_FRACTION: f64 = 0.999;
 
+/// The report of `apply` (`--report`).
 #[derive(Debug, Serialize)]
-struct ApplyReport {
-    records: usize,
-    calibration: String,
-    calibration_format: &'static str,
-    mag_hard_iron_applied: bool,
-    full_scale_acc_g: Option<f64>,
-    full_scale_gyr_dps: Option<f64>,
-    saturation_threshold_fraction: f64,
-    saturated: Option<usize>,
-    saturated_acc_axis: Option<[usize; 3]>,
-    saturated_gyr_axis: Option<[usize; 3]>,
-    first_saturated_t: Option<f64>,
-    last_saturated_t: Option<f64>,
+pub struct ApplyReport {
+    pub records: usize,
+    pub calibration: String,
+    pub calibration_format: &'static str,
+    pub mag_hard_iron_applied: bool,
+    pub full_scale_acc_g: Option<f64>,
+    pub full_scale_gyr_dps: Option<f64>,
+    pub saturation_threshold_fraction: f64,
+    /// Samples with an axis at full scale (`null` without a full-scale flag).
+    pub saturated: Option<usize>,
+    pub saturated_acc_axis: Option<[usize; 3]>,
+    pub saturated_gyr_axis: Option<[usize; 3]>,
+    /// Times of the first and last saturated sample, s.
+    pub first_saturated_t: Option<f64>,
+    pub last_saturated_t: Option<f64>,
 }
 
 /// `[x, y, z]` of a required field. The record's line already parsed as JSON, so a raw value
@@ -194,8 +199,9 @@ fn positive(v: Option<f64>, flag: &str) -> Result<Option<f64>> {
     }
 }
 
-/// `apply`: calibrate `acc`, `gyr` (and `mag`) of a stream, flag saturated samples.
-pub fn apply(a: &ApplyArgs) -> Result<()> {
+/// `apply`: calibrate `acc`, `gyr` (and `mag`) of a stream (`input`, `None` = stdin) to
+/// stdout, flag saturated samples; the report also to `--report`.
+pub fn apply(input: Option<&Path>, a: &ApplyArgs) -> Result<ApplyReport> {
     let fs_acc = positive(a.full_scale_acc_g, "--full-scale-acc")?;
     let fs_gyr = positive(a.full_scale_gyr_dps, "--full-scale-gyr")?;
     let cal = Calibration::load(&a.cal)?;
@@ -204,8 +210,8 @@ pub fn apply(a: &ApplyArgs) -> Result<()> {
     let gyr_lim = fs_gyr.map(|d| d.to_radians() * SAT_FRACTION);
     let flag = acc_lim.is_some() || gyr_lim.is_some();
 
-    let mut reader = cli::reader(a.input.as_deref())?;
-    let name = cli::input_name(a.input.as_deref());
+    let mut reader = cli::reader(input)?;
+    let name = cli::input_name(input);
     let mut w = cli::stdout_writer();
     let (mut n, mut n_sat) = (0usize, 0usize);
     let (mut acc_axis, mut gyr_axis) = ([0usize; 3], [0usize; 3]);
@@ -257,24 +263,24 @@ pub fn apply(a: &ApplyArgs) -> Result<()> {
         n += 1;
     }
     w.flush()?;
+    let report = ApplyReport {
+        records: n,
+        calibration: a.cal.display().to_string(),
+        calibration_format: cal.format.name(),
+        mag_hard_iron_applied: ap.mag_hard_iron.is_some(),
+        full_scale_acc_g: fs_acc,
+        full_scale_gyr_dps: fs_gyr,
+        saturation_threshold_fraction: SAT_FRACTION,
+        saturated: flag.then_some(n_sat),
+        saturated_acc_axis: acc_lim.map(|_| acc_axis),
+        saturated_gyr_axis: gyr_lim.map(|_| gyr_axis),
+        first_saturated_t: first_t,
+        last_saturated_t: last_t,
+    };
     if let Some(path) = &a.report {
-        let report = ApplyReport {
-            records: n,
-            calibration: a.cal.display().to_string(),
-            calibration_format: cal.format.name(),
-            mag_hard_iron_applied: ap.mag_hard_iron.is_some(),
-            full_scale_acc_g: fs_acc,
-            full_scale_gyr_dps: fs_gyr,
-            saturation_threshold_fraction: SAT_FRACTION,
-            saturated: flag.then_some(n_sat),
-            saturated_acc_axis: acc_lim.map(|_| acc_axis),
-            saturated_gyr_axis: gyr_lim.map(|_| gyr_axis),
-            first_saturated_t: first_t,
-            last_saturated_t: last_t,
-        };
         cli::write_json(path, &report)?;
     }
-    Ok(())
+    Ok(report)
 }
 
 #[cfg(test)]

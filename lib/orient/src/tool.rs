@@ -1,0 +1,460 @@
+//! The body of `orient`: read a stream, run the per-task filter, write it and the report.
+//! Warnings (a task not integrated across a gap or skipped for saturation) go to the
+//! caller's `diag` sink as they happen, so they precede a later error as they did on stderr.
+
+use std::path::Path;
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use imutraj_core::cli;
+use imutraj_core::error::{Error, Result};
+use imutraj_core::schema;
+use imutraj_core::stream::{Reader, Record, Writer};
+use imutraj_math::rot;
+
+use crate::madgwick::{Madgwick, Step};
+use crate::static_run::{StaticRun, StaticStats};
+use crate::taskframe::{self, RefFrame};
+use crate::{Gravity, Options, Report, TaskReport, valenti};
+
+/// The fields `orient` reads from one record.
+pub(crate) struct Sample {
+    pub t: f64,
+    pub acc: Vector3<f64>,
+    pub gyr: Vector3<f64>,
+    pub mag: Option<Vector3<f64>>,
+    pub gap: bool,
+    /// `sat: true`: an accelerometer or gyroscope axis at full scale.
+    pub sat: bool,
+    /// `None`: no `ref_pos` field; `Some(None)`: present but null.
+    ref_pos: Option<Option<Vector3<f64>>>,
+    ref_q: Option<UnitQuaternion<f64>>,
+}
+
+fn finite3(v: [f64; 3], key: &str) -> std::result::Result<Vector3<f64>, String> {
+    if v.iter().all(|x| x.is_finite()) { Ok(rot::v3(v)) } else { Err(format!("field `{key}` is not finite")) }
+}
+
+/// `mag` is read only where it is used: every sample in the MARG form, otherwise the
+/// static samples (the initial heading), which saves a parse per moving sample.
+fn parse(rec: &Record, opt: &Options) -> std::result::Result<Sample, String> {
+    let t = rec.f64(schema::T)?;
+    let acc = finite3(rec.vec3(schema::ACC)?, schema::ACC)?;
+    let gyr = finite3(rec.vec3(schema::GYR)?, schema::GYR)?;
+    let want_mag = opt.marg || (opt.use_mag && gyr.norm() < opt.static_gyr);
+    let mag = if want_mag { rec.vec3_opt(schema::MAG)?.map(rot::v3) } else { None };
+    let gap = rec.bool_opt(schema::GAP)?.unwrap_or(false);
+    let sat = rec.bool_opt(schema::SAT)?.unwrap_or(false);
+    let (ref_pos, ref_q) = if rec.has(schema::REF_POS) {
+        (Some(rec.vec3_opt(schema::REF_POS)?.map(rot::v3)), rec.quat_opt(schema::REF_Q)?.map(rot::quat))
+    } else {
+        (None, None)
+    };
+    Ok(Sample { t, acc, gyr, mag, gap, sat, ref_pos, ref_q })
+}
+
+/// A record held until its task window's mean is known.
+type Held = (Record, Option<Vector3<f64>>, Option<[f64; 4]>);
+
+struct Seg {
+    label: Option<i64>,
+    filter: Madgwick,
+    r: UnitQuaternion<f64>,
+    bias: Vector3<f64>,
+    t_prev: f64,
+    broken: bool,
+    broken_in_window: bool,
+    in_window: bool,
+    /// Held records of the task window: record, task-frame acc, q.
+    window: Vec<Held>,
+    sum: Vector3<f64>,
+    mean: Option<Vector3<f64>>,
+    ref_frame: Option<RefFrame>,
+    rep: TaskReport,
+}
+
+struct Run<'a, W: std::io::Write> {
+    opt: &'a Options,
+    /// Where warnings go (the tool's stderr).
+    diag: &'a mut dyn FnMut(&str),
+    input: String,
+    out: Writer<W>,
+    seg: Option<Seg>,
+    stat: StaticRun,
+    report: Report,
+    seen: Vec<i64>,
+    /// Records written, to be given back to the reader (their buffers read the next ones).
+    spent: Vec<Record>,
+}
+
+fn null_fields(rec: &mut Record) {
+    rec.set_raw(schema::Q, "null");
+    rec.set_raw(schema::ACC_FREE, "null");
+    if rec.has(schema::REF_POS) {
+        rec.set_raw(schema::REF_TASK, "null");
+    }
+}
+
+impl<W: std::io::Write> Run<'_, W> {
+    fn start(&mut self, label: Option<i64>, rec: &Record, s: &Sample, st: StaticStats) -> Result<()> {
+        self.finish()?;
+        let opt = self.opt;
+        let mut warnings = Vec::new();
+        let acc0 = match st.acc {
+            Some(a) => a,
+            None => {
+                warnings
+                    .push("no static sample before the task: initial attitude from its first sample".into());
+                s.acc
+            }
+        };
+        let mag0 = if st.n > 0 { st.mag } else { s.mag };
+        let (q0, heading) = match valenti::attitude(&acc0, mag0.as_ref()) {
+            Some(v) => v,
+            None => {
+                return Err(Error::data_at(
+                    &self.input,
+                    rec.line_no,
+                    "the accelerometer is zero at the task's start: no initial attitude",
+                ));
+            }
+        };
+        let r = match taskframe::heading_rotation(&q0) {
+            Some(r) => r,
+            None => {
+                warnings.push(
+                    "sensor x axis vertical at the task's start: task-frame heading left as Valenti's".into(),
+                );
+                UnitQuaternion::identity()
+            }
+        };
+        let bias = if opt.gyro_bias { st.gyr } else { Vector3::zeros() };
+        let filter = Madgwick::new(q0, opt.beta);
+        let rep = TaskReport {
+            task: label,
+            first_line: rec.line_no,
+            t_start: s.t,
+            t_end: s.t,
+            samples: 0,
+            window_samples: 0,
+            static_samples: st.n,
+            static_s: st.span,
+            acc_static_norm: acc0.norm(),
+            gyr_bias: rot::a3(&st.gyr),
+            gyr_bias_subtracted: opt.gyro_bias,
+            heading_source: match heading {
+                valenti::Heading::Mag => "mag",
+                valenti::Heading::Zero => "zero",
+            },
+            heading_deg: taskframe::heading_deg(&q0),
+            q0_earth: rot::arr(&q0),
+            acc_mean: None,
+            ref_origin_t: None,
+            steps_without_acc: 0,
+            steps_zero_gradient: 0,
+            saturated_samples: 0,
+            skipped: None,
+            warnings,
+        };
+        self.seg = Some(Seg {
+            label,
+            filter,
+            r,
+            bias,
+            t_prev: s.t,
+            broken: false,
+            broken_in_window: false,
+            in_window: true,
+            window: Vec::new(),
+            sum: Vector3::zeros(),
+            mean: None,
+            ref_frame: None,
+            rep,
+        });
+        Ok(())
+    }
+
+    /// The task window ended: subtract the mean and write the buffered records.
+    fn close_window(&mut self) -> Result<()> {
+        let Some(seg) = self.seg.as_mut() else { return Ok(()) };
+        if !seg.in_window {
+            return Ok(());
+        }
+        seg.in_window = false;
+        if self.opt.gravity == Gravity::Mean {
+            let n = seg.window.len();
+            seg.mean = (!seg.broken_in_window && n > 0).then(|| seg.sum / n as f64);
+            seg.rep.acc_mean = seg.mean.map(|m| rot::a3(&m));
+            for (mut rec, acc_t, q) in seg.window.drain(..) {
+                match q {
+                    Some(q) => rec.set_f64s_pos0(schema::Q, &q),
+                    None => rec.set_raw(schema::Q, "null"),
+                }
+                match (acc_t, seg.mean) {
+                    (Some(a), Some(m)) => rec.set_f64s_pos0(schema::ACC_FREE, &rot::a3(&(a - m))),
+                    _ => rec.set_raw(schema::ACC_FREE, "null"),
+                }
+                self.out.write(&rec)?;
+                self.spent.push(rec);
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        self.close_window()?;
+        if let Some(seg) = self.seg.take() {
+            if seg.rep.skipped.is_some() {
+                self.report.skipped_tasks.push(seg.label);
+            }
+            self.report.tasks.push(seg.rep);
+        }
+        Ok(())
+    }
+
+    /// One record of the current segment.
+    fn step(&mut self, mut rec: Record, s: &Sample, in_task: bool) -> Result<()> {
+        if !in_task {
+            self.close_window()?;
+        }
+        let opt = self.opt;
+        let Some(seg) = self.seg.as_mut() else {
+            null_fields(&mut rec);
+            self.report.records_before_first_task += 1;
+            self.out.write(&rec)?;
+            self.spent.push(rec);
+            return Ok(());
+        };
+        let first = seg.rep.samples == 0;
+        seg.rep.samples += 1;
+        if seg.in_window {
+            seg.rep.window_samples += 1;
+            seg.rep.t_end = s.t;
+        }
+        let dt = s.t - seg.t_prev;
+        seg.t_prev = s.t;
+        seg.rep.saturated_samples += usize::from(s.sat);
+        let gap = !first && (s.gap || dt > opt.max_dt * (1.0 + 1e-9));
+        let sat = s.sat && !opt.allow_saturated;
+        if !seg.broken && (gap || sat) {
+            seg.broken = true;
+            seg.broken_in_window = seg.in_window;
+            let what = if seg.in_window && opt.gravity == Gravity::Mean {
+                "q is null from there to the next task and acc_free for the whole task"
+            } else {
+                "q and acc_free are null from there to the next task"
+            };
+            let task = seg.label.map_or("the stream".to_owned(), |k| format!("task {k}"));
+            let why = if gap {
+                let why = if s.gap {
+                    format!("gap in the IMU clock at t = {} s (line {})", s.t, rec.line_no)
+                } else {
+                    format!(
+                        "time step of {dt:.4} s > --max-dt {} s at t = {} s (line {})",
+                        opt.max_dt, s.t, rec.line_no
+                    )
+                };
+                (self.diag)(&format!(
+                    "{}:{}: {task} not integrated across a gap: {why}; {what}",
+                    self.input, rec.line_no
+                ));
+                why
+            } else {
+                // A clipped gyroscope loses the rotation beyond full scale (the heading and
+                // tilt stay wrong after it); a clipped accelerometer pulls Madgwick's
+                // correction towards a wrong gravity and biases the task's mean: see
+                // docs/orient.md, "Saturation".
+                let why = format!(
+                    "saturated sample at t = {} s (line {}): the sensor was at its full-scale range, \
+                     so the attitude and acc_free are wrong from there (--allow-saturated integrates through it)",
+                    s.t, rec.line_no
+                );
+                (self.diag)(&format!("{}:{}: {task} skipped: {why}; {what}", self.input, rec.line_no));
+                why
+            };
+            seg.rep.skipped = Some(format!("{why}: {what}"));
+        }
+        let (q, acc_t) = if seg.broken {
+            (None, None)
+        } else {
+            if !first {
+                let w = s.gyr - seg.bias;
+                let step = match (opt.marg, s.mag) {
+                    (true, Some(m)) => seg.filter.update_marg(&w, &s.acc, &m, dt),
+                    _ => seg.filter.update_imu(&w, &s.acc, dt),
+                };
+                match step {
+                    Step::Corrected => {}
+                    Step::NoAcc => seg.rep.steps_without_acc += 1,
+                    Step::ZeroGradient => seg.rep.steps_zero_gradient += 1,
+                }
+            }
+            let qt = seg.r * seg.filter.attitude();
+            (Some(rot::arr(&qt)), Some(qt * s.acc))
+        };
+        // Reference in the task frame from the mocap pose alone.
+        if let Some(p) = s.ref_pos {
+            if seg.ref_frame.is_none()
+                && seg.in_window
+                && let (Some(p), Some(q)) = (p, s.ref_q)
+            {
+                seg.ref_frame = Some(RefFrame::new(p, &q));
+                seg.rep.ref_origin_t = Some(s.t);
+                if !first {
+                    seg.rep.warnings.push(format!(
+                        "no mocap pose at the task's first sample: reference frame from t = {} s",
+                        s.t
+                    ));
+                }
+            }
+            match (p, seg.ref_frame) {
+                (Some(p), Some(f)) => rec.set_f64s_pos0(schema::REF_TASK, &rot::a3(&f.to_task(&p))),
+                _ => rec.set_raw(schema::REF_TASK, "null"),
+            }
+        }
+        if opt.gravity == Gravity::Mean && seg.in_window {
+            if let Some(a) = acc_t {
+                seg.sum += a;
+            }
+            seg.window.push((rec, acc_t, q));
+            return Ok(());
+        }
+        match q {
+            Some(q) => rec.set_f64s_pos0(schema::Q, &q),
+            None => rec.set_raw(schema::Q, "null"),
+        }
+        let free = acc_t.and_then(|a| match opt.gravity {
+            Gravity::Model => Some(a - Vector3::new(0.0, 0.0, opt.g)),
+            Gravity::Mean => seg.mean.map(|m| a - m),
+        });
+        match free {
+            Some(f) => rec.set_f64s_pos0(schema::ACC_FREE, &rot::a3(&f)),
+            None => rec.set_raw(schema::ACC_FREE, "null"),
+        }
+        self.out.write(&rec)?;
+        self.spent.push(rec);
+        Ok(())
+    }
+}
+
+/// Run `orient` on a stream: `input` (`None` = stdin) to stdout, the report also to
+/// `--report` (a failed run writes none); warnings to `diag`.
+pub fn run(input: Option<&Path>, opt: &Options, diag: &mut dyn FnMut(&str)) -> Result<Report> {
+    let mut reader = cli::reader(input)?;
+    let report = process(&mut reader, cli::stdout_writer(), opt, diag)?;
+    if let Some(path) = &opt.report {
+        cli::write_json(path, &report)?;
+    }
+    Ok(report)
+}
+
+/// The body of [`run`] on any reader and writer; returns the report.
+pub fn process<R: std::io::BufRead, W: std::io::Write>(
+    reader: &mut Reader<R>,
+    out: Writer<W>,
+    opt: &Options,
+    diag: &mut dyn FnMut(&str),
+) -> Result<Report> {
+    opt.check()?;
+    let input = reader.name().to_owned();
+    let mut run = Run {
+        opt,
+        diag,
+        input: input.clone(),
+        out,
+        seg: None,
+        stat: StaticRun::default(),
+        report: Report {
+            tool: "orient",
+            beta: opt.beta,
+            form: if opt.marg { "marg" } else { "imu" },
+            gravity: match opt.gravity {
+                Gravity::Mean => "mean",
+                Gravity::Model => "model",
+            },
+            g: opt.g,
+            gyro_bias: opt.gyro_bias,
+            static_gyr: opt.static_gyr,
+            allow_saturated: opt.allow_saturated,
+            records: 0,
+            records_before_first_task: 0,
+            tasks: Vec::new(),
+            skipped_tasks: Vec::new(),
+        },
+        seen: Vec::new(),
+        spent: Vec::new(),
+    };
+    // `None` until the first record says whether the stream has tasks.
+    let mut tasks_mode: Option<bool> = None;
+    // Stream without tasks: records of the leading static run, held until it ends.
+    let mut lead: Vec<(Record, Sample)> = Vec::new();
+    let mut leading = true;
+    while let Some(rec) = reader.next_record()? {
+        for r in run.spent.drain(..) {
+            reader.recycle(r);
+        }
+        run.report.records += 1;
+        let s = parse(&rec, opt).map_err(|m| Error::data_at(&input, rec.line_no, m))?;
+        let has_tasks = *tasks_mode.get_or_insert_with(|| rec.has(schema::TASK));
+        if !has_tasks {
+            if leading {
+                let first = lead.is_empty();
+                if (first || !s.gap) && run.stat.push(&s, opt, false) {
+                    lead.push((rec, s));
+                    continue;
+                }
+                leading = false;
+                start_single(&mut run, &mut lead, Some((&rec, &s)))?;
+            }
+            run.step(rec, &s, true)?;
+            continue;
+        }
+        let label = rec.i64_opt(schema::TASK).map_err(|m| Error::data_at(&input, rec.line_no, m))?;
+        let current = run.seg.as_ref().map(|g| g.label);
+        if let Some(k) = label
+            && (current != Some(Some(k)) || run.seg.as_ref().is_some_and(|g| !g.in_window))
+        {
+            if run.seen.contains(&k) {
+                return Err(Error::data_at(
+                    &input,
+                    rec.line_no,
+                    format!("task {k} appears again after other samples (tasks must be contiguous)"),
+                ));
+            }
+            run.seen.push(k);
+            let st = run.stat.stats(s.t, opt.static_max);
+            run.start(Some(k), &rec, &s, st)?;
+        }
+        run.stat.push(&s, opt, true);
+        run.step(rec, &s, label.is_some())?;
+    }
+    if leading && !lead.is_empty() {
+        start_single(&mut run, &mut lead, None)?;
+    }
+    run.finish()?;
+    run.out.flush()?;
+    Ok(run.report)
+}
+
+/// Start the single task of a stream without `task` from its leading static run, then
+/// filter the held records.
+fn start_single<W: std::io::Write>(
+    run: &mut Run<'_, W>,
+    lead: &mut Vec<(Record, Sample)>,
+    next: Option<(&Record, &Sample)>,
+) -> Result<()> {
+    // The leading run is either still in progress or was just completed by a moving sample.
+    let st = run.stat.stats(0.0, f64::INFINITY);
+    let held = std::mem::take(lead);
+    match held.first() {
+        Some((rec, s)) => run.start(None, rec, s, st)?,
+        None => match next {
+            Some((rec, s)) => run.start(None, rec, s, st)?,
+            None => return Ok(()),
+        },
+    }
+    for (rec, s) in held {
+        run.step(rec, &s, true)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,316 @@
+//! The body of `zupt`: read a stream, buffer each task, integrate it, write it and the
+//! report. A skipped task is named to the caller's `diag` sink when it ends, so the
+//! warning precedes a later error as it did on stderr.
+
+use std::path::Path;
+
+use imutraj_core::cli;
+use imutraj_core::error::{Error, Result};
+use imutraj_core::schema;
+use imutraj_core::stream::{Reader, Record, Writer};
+
+use crate::detectors::{self, Detector};
+use crate::{Options, Report, TaskReport, ZvSource, integrate, velocity};
+
+fn detector_name(k: Detector) -> &'static str {
+    match k {
+        Detector::Shoe => "shoe",
+        Detector::Are => "are",
+        Detector::Mv => "mv",
+        Detector::Mag => "mag",
+    }
+}
+
+const FIELDS: [&str; 4] = [schema::VEL_DDI, schema::POS_DDI, schema::VEL_ZUPT, schema::POS_ZUPT];
+
+fn null_fields(rec: &mut Record) {
+    for f in FIELDS {
+        rec.set_raw(f, "null");
+    }
+}
+
+/// One buffered sample of a task.
+struct Item {
+    rec: Record,
+    t: f64,
+    acc_free: Option<[f64; 3]>,
+    zero: bool,
+    acc: [f64; 3],
+    gyr: [f64; 3],
+}
+
+struct Task {
+    label: Option<i64>,
+    items: Vec<Item>,
+    /// First cause not to integrate (a gap or a saturated sample): line and why.
+    refuse: Option<(usize, String)>,
+    /// First null `acc_free` (line, why): a consequence, reported only when no cause is
+    /// found (orient nulls a whole task whose later sample is saturated or after a gap).
+    null_acc: Option<(usize, String)>,
+    saturated: usize,
+}
+
+impl Task {
+    /// `capacity`: the length of the last task (tasks of a recording are alike), so the
+    /// samples are not moved as the buffer grows.
+    fn new(label: Option<i64>, capacity: usize) -> Task {
+        Task { label, items: Vec::with_capacity(capacity), refuse: None, null_acc: None, saturated: 0 }
+    }
+
+    /// Whether the sample at `line` stops the integration of the task (docs/zupt.md,
+    /// "Gaps, saturation and nulls"); the first cause is kept.
+    #[allow(clippy::too_many_arguments)]
+    fn check(
+        &mut self,
+        opt: &Options,
+        line: usize,
+        t: f64,
+        dt: Option<f64>,
+        gap: bool,
+        sat: bool,
+        null: bool,
+    ) {
+        self.saturated += usize::from(sat);
+        let first = self.items.is_empty();
+        if self.refuse.is_none() {
+            if !first && gap {
+                self.refuse = Some((
+                    line,
+                    format!("gap in the IMU clock at t = {t} s (line {line}): not integrated across it"),
+                ));
+            } else if let Some(dt) = dt.filter(|&d| !first && d > opt.max_dt * (1.0 + 1e-9)) {
+                self.refuse = Some((
+                    line,
+                    format!(
+                        "time step of {dt:.4} s > --max-dt {} s at t = {t} s (line {line}): not integrated across it",
+                        opt.max_dt
+                    ),
+                ));
+            } else if sat && !opt.allow_saturated {
+                self.refuse = Some((
+                    line,
+                    format!(
+                        "saturated sample at t = {t} s (line {line}): the sensor was at its full-scale range, \
+                         its acceleration is clipped (--allow-saturated integrates through it)"
+                    ),
+                ));
+            }
+        }
+        if self.null_acc.is_none() && null {
+            self.null_acc = Some((
+                line,
+                format!("acc_free is null at t = {t} s (line {line}): orient could not compute it"),
+            ));
+        }
+    }
+}
+
+struct Run<'a, W: std::io::Write> {
+    opt: &'a Options,
+    /// Where warnings go (the tool's stderr).
+    diag: &'a mut dyn FnMut(&str),
+    input: String,
+    out: Writer<W>,
+    report: Report,
+    seen: Vec<i64>,
+    use_detector: bool,
+    /// Records written, to be given back to the reader (their buffers read the next task).
+    spent: Vec<Record>,
+}
+
+impl<W: std::io::Write> Run<'_, W> {
+    fn flush_task(&mut self, task: Task) -> Result<()> {
+        let Task { label, items, refuse, null_acc, saturated } = task;
+        let Some(first) = items.first() else { return Ok(()) };
+        let mut rep = TaskReport {
+            task: label,
+            first_line: first.rec.line_no,
+            t_start: first.t,
+            t_end: items.last().map_or(first.t, |i| i.t),
+            samples: items.len(),
+            zero_velocity_from: if self.use_detector {
+                detector_name(self.opt.detector.kind)
+            } else {
+                "phase"
+            },
+            zero_velocity_samples: 0,
+            dynamic_intervals: 0,
+            max_residual_velocity: None,
+            open_intervals: 0,
+            pos_ddi_end: None,
+            pos_zupt_end: None,
+            saturated_samples: saturated,
+            skipped: None,
+        };
+        if let Some((line, why)) = refuse.or(null_acc) {
+            let name = label.map_or("the stream (one task)".to_owned(), |k| format!("task {k}"));
+            (self.diag)(&format!("{}:{line}: {name} skipped: {why}", self.input));
+            rep.skipped = Some(why);
+            for mut it in items {
+                null_fields(&mut it.rec);
+                self.out.write(&it.rec)?;
+                self.spent.push(it.rec);
+            }
+            self.report.skipped_tasks.push(label);
+            self.report.tasks.push(rep);
+            return Ok(());
+        }
+        let t: Vec<f64> = items.iter().map(|i| i.t).collect();
+        let a: Vec<[f64; 3]> = items.iter().map(|i| i.acc_free.unwrap_or([0.0; 3])).collect();
+        let zero: Vec<bool> = if self.use_detector {
+            let acc: Vec<[f64; 3]> = items.iter().map(|i| i.acc).collect();
+            let gyr: Vec<[f64; 3]> = items.iter().map(|i| i.gyr).collect();
+            detectors::detect(&self.opt.detector, &acc, &gyr)
+        } else {
+            items.iter().map(|i| i.zero).collect()
+        };
+        let vel_ddi = integrate::cumtrapz(&t, &a);
+        let pos_ddi = integrate::cumtrapz(&t, &vel_ddi);
+        // A task ends at rest (offset of its phase 4); a stream cut by the detector may not.
+        let z = velocity::velocity(&t, &a, &zero, self.opt.linear, !self.use_detector);
+        let pos_zupt = integrate::cumtrapz(&t, &z.vel);
+        rep.zero_velocity_samples = zero.iter().filter(|&&b| b).count();
+        rep.dynamic_intervals = z.intervals;
+        rep.max_residual_velocity = (z.intervals > z.open_intervals).then_some(z.max_residual);
+        rep.open_intervals = z.open_intervals;
+        rep.pos_ddi_end = pos_ddi.last().copied();
+        rep.pos_zupt_end = pos_zupt.last().copied();
+        for (i, mut it) in items.into_iter().enumerate() {
+            it.rec.set_f64s_pos0(schema::VEL_DDI, &vel_ddi[i]);
+            it.rec.set_f64s_pos0(schema::POS_DDI, &pos_ddi[i]);
+            it.rec.set_f64s_pos0(schema::VEL_ZUPT, &z.vel[i]);
+            it.rec.set_f64s_pos0(schema::POS_ZUPT, &pos_zupt[i]);
+            self.out.write(&it.rec)?;
+            self.spent.push(it.rec);
+        }
+        self.report.tasks.push(rep);
+        Ok(())
+    }
+}
+
+/// Run `zupt` on a stream: `input` (`None` = stdin) to stdout, the report also to
+/// `--report` (a failed run writes none); warnings to `diag`.
+pub fn run(input: Option<&Path>, opt: &Options, diag: &mut dyn FnMut(&str)) -> Result<Report> {
+    let mut reader = cli::reader(input)?;
+    let report = process(&mut reader, cli::stdout_writer(), opt, diag)?;
+    if let Some(path) = &opt.report {
+        cli::write_json(path, &report)?;
+    }
+    Ok(report)
+}
+
+/// The body of [`run`] on any reader and writer; returns the report.
+pub fn process<R: std::io::BufRead, W: std::io::Write>(
+    reader: &mut Reader<R>,
+    out: Writer<W>,
+    opt: &Options,
+    diag: &mut dyn FnMut(&str),
+) -> Result<Report> {
+    opt.check()?;
+    let input = reader.name().to_owned();
+    let mut run = Run {
+        opt,
+        diag,
+        input: input.clone(),
+        out,
+        report: Report {
+            tool: "zupt",
+            zero_velocity: "phase",
+            linear_drift_removal: opt.linear,
+            allow_saturated: opt.allow_saturated,
+            records: 0,
+            records_outside_tasks: 0,
+            tasks: Vec::new(),
+            skipped_tasks: Vec::new(),
+        },
+        seen: Vec::new(),
+        use_detector: false,
+        spent: Vec::new(),
+    };
+    let mut tasks_mode: Option<bool> = None;
+    let mut cur: Option<Task> = None;
+    let mut t_prev: Option<f64> = None;
+    let mut last_len = 0;
+    while let Some(mut rec) = reader.next_record()? {
+        run.report.records += 1;
+        let line = rec.line_no;
+        let at = |m: String| Error::data_at(&input, line, m);
+        if tasks_mode.is_none() {
+            tasks_mode = Some(rec.has(schema::TASK));
+            let has_phase = rec.has(schema::PHASE);
+            run.use_detector = match opt.zv {
+                ZvSource::Auto => !has_phase,
+                ZvSource::Phase => false,
+                ZvSource::Detector => true,
+            };
+            if opt.zv == ZvSource::Phase && !has_phase {
+                return Err(at("--zero-velocity phase needs a `phase` field (from dynamos-segment)".into()));
+            }
+            run.report.zero_velocity =
+                if run.use_detector { detector_name(opt.detector.kind) } else { "phase" };
+        }
+        let t = rec.f64(schema::T).map_err(at)?;
+        let label = if tasks_mode == Some(true) {
+            rec.i64_opt(schema::TASK).map_err(at)?.map(Some)
+        } else {
+            Some(None)
+        };
+        // Task boundaries.
+        let same = matches!((&cur, label), (Some(c), Some(l)) if c.label == l);
+        if !same {
+            if let Some(c) = cur.take() {
+                last_len = c.items.len();
+                run.flush_task(c)?;
+                for r in run.spent.drain(..) {
+                    reader.recycle(r);
+                }
+            }
+            if let Some(l) = label {
+                if let Some(k) = l {
+                    if run.seen.contains(&k) {
+                        return Err(at(format!(
+                            "task {k} appears again after other samples (tasks must be contiguous)"
+                        )));
+                    }
+                    run.seen.push(k);
+                }
+                cur = Some(Task::new(l, last_len));
+            }
+        }
+        // Checked on every record, inside tasks or not: a stream that never went through
+        // orient is an error, not a silently null output.
+        if !rec.has(schema::ACC_FREE) {
+            return Err(at("missing field `acc_free` (run orient first)".into()));
+        }
+        let acc_free = rec.vec3_opt(schema::ACC_FREE).map_err(at)?;
+        let dt = t_prev.map(|p| t - p);
+        t_prev = Some(t);
+        let Some(task) = cur.as_mut() else {
+            null_fields(&mut rec);
+            run.report.records_outside_tasks += 1;
+            run.out.write(&rec)?;
+            reader.recycle(rec);
+            continue;
+        };
+        let gap = rec.bool_opt(schema::GAP).map_err(at)?.unwrap_or(false);
+        let sat = rec.bool_opt(schema::SAT).map_err(at)?.unwrap_or(false);
+        task.check(opt, line, t, dt, gap, sat, acc_free.is_none());
+        let (zero, acc, gyr) = if run.use_detector {
+            (false, rec.vec3(schema::ACC).map_err(at)?, rec.vec3(schema::GYR).map_err(at)?)
+        } else {
+            let phase = rec.i64_opt(schema::PHASE).map_err(at)?;
+            if let Some(p) = phase
+                && !(0..=4).contains(&p)
+            {
+                return Err(at(format!("field `phase` must be 0..4 or null, got {p}")));
+            }
+            (phase.unwrap_or(0) == 0, [0.0; 3], [0.0; 3])
+        };
+        task.items.push(Item { rec, t, acc_free, zero, acc, gyr });
+    }
+    if let Some(c) = cur.take() {
+        run.flush_task(c)?;
+    }
+    run.out.flush()?;
+    Ok(run.report)
+}
