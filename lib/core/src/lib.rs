@@ -13,6 +13,7 @@ pub mod number;
 pub mod schema;
 pub mod spill;
 pub mod stream;
+pub mod taskgroup;
 
 pub use error::{Error, Result};
 pub use stream::{Reader, Record, Writer};

@@ -3,6 +3,10 @@
 //! exact accelerometer (specific force), a constant gyroscope bias and a magnetometer.
 
 use nalgebra::{UnitQuaternion, Vector3};
+use serde_json::Value;
+
+use imutraj_core::error::Result;
+use imutraj_core::stream::{Reader, Writer};
 
 pub const RATE: f64 = 100.0;
 pub const N: usize = 401; // 0 … 4 s
@@ -93,4 +97,30 @@ impl Motion {
         }
         s
     }
+}
+
+/// Run a filter's `process` on `input` in memory: its output text and its report (the
+/// harness of this crate's tests and zupt's).
+pub fn filter_text<T>(
+    input: &str,
+    process: impl FnOnce(&mut Reader<&[u8]>, Writer<&mut Vec<u8>>) -> Result<T>,
+) -> Result<(String, T)> {
+    let mut out = Vec::new();
+    let rep = process(&mut Reader::new(input.as_bytes(), "in"), Writer::new(&mut out, "<stdout>"))?;
+    Ok((String::from_utf8(out).expect("a Writer writes UTF-8"), rep))
+}
+
+/// [`filter_text`] with the output parsed, one JSON value per record.
+pub fn filter<T>(
+    input: &str,
+    process: impl FnOnce(&mut Reader<&[u8]>, Writer<&mut Vec<u8>>) -> Result<T>,
+) -> Result<(Vec<Value>, T)> {
+    let (text, rep) = filter_text(input, process)?;
+    Ok((text.lines().map(|l| serde_json::from_str(l).expect("a Writer writes JSON")).collect(), rep))
+}
+
+/// A JSON `[x, y, z]` (a field of an output record).
+pub fn v3(v: &Value) -> Vector3<f64> {
+    let x = |i: usize| v[i].as_f64().expect("a number");
+    Vector3::new(x(0), x(1), x(2))
 }

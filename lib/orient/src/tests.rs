@@ -3,23 +3,12 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use serde_json::Value;
 
-use super::synth::{self, N};
+use super::synth::{self, N, v3};
 use super::*;
-use imutraj_core::stream::{Reader, Writer};
 use imutraj_math::rot;
 
 pub(crate) fn run_orient(input: &str, opt: &Options) -> Result<(Vec<Value>, Report)> {
-    let mut out = Vec::new();
-    let rep = {
-        let mut r = Reader::new(input.as_bytes(), "in");
-        process(&mut r, Writer::new(&mut out, "<stdout>"), opt, &mut |_| {})?
-    };
-    let recs = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    Ok((recs, rep))
-}
-
-fn v3(v: &Value) -> Vector3<f64> {
-    Vector3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+    synth::filter(input, |r, w| process(r, w, opt, &mut |_| {}))
 }
 
 fn q4(v: &Value) -> UnitQuaternion<f64> {

@@ -1,4 +1,6 @@
 //! The body of `orient`: read a stream, run the per-task filter, write it and the report.
+//! A task's filter runs on past its own samples to the next task, so orient streams
+//! through [`taskgroup::Contiguous`] rather than the grouped [`taskgroup::run`] of zupt.
 //! Warnings (a task not integrated across a gap or skipped for saturation) go to the
 //! caller's `diag` sink as they happen, so they precede a later error as they did on stderr.
 
@@ -6,10 +8,10 @@ use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_core::schema;
 use imutraj_core::stream::{Reader, Record, Writer};
+use imutraj_core::taskgroup::{self, Contiguous};
 use imutraj_math::rot;
 
 use crate::madgwick::{Madgwick, Step};
@@ -82,7 +84,8 @@ struct Run<'a, W: std::io::Write> {
     seg: Option<Seg>,
     stat: StaticRun,
     report: Report,
-    seen: Vec<i64>,
+    /// Tasks started, to refuse one that comes back.
+    order: Contiguous,
     /// Records written, to be given back to the reader (their buffers read the next ones).
     spent: Vec<Record>,
 }
@@ -340,12 +343,7 @@ impl<W: std::io::Write> Run<'_, W> {
 /// Run `orient` on a stream: `input` (`None` = stdin) to stdout, the report also to
 /// `--report` (a failed run writes none); warnings to `diag`.
 pub fn run(input: Option<&Path>, opt: &Options, diag: &mut dyn FnMut(&str)) -> Result<Report> {
-    let mut reader = cli::reader(input)?;
-    let report = process(&mut reader, cli::stdout_writer(), opt, diag)?;
-    if let Some(path) = &opt.report {
-        cli::write_json(path, &report)?;
-    }
-    Ok(report)
+    taskgroup::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt, diag))
 }
 
 /// The body of [`run`] on any reader and writer; returns the report.
@@ -381,7 +379,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             tasks: Vec::new(),
             skipped_tasks: Vec::new(),
         },
-        seen: Vec::new(),
+        order: Contiguous::default(),
         spent: Vec::new(),
     };
     // `None` until the first record says whether the stream has tasks.
@@ -390,9 +388,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
     let mut lead: Vec<(Record, Sample)> = Vec::new();
     let mut leading = true;
     while let Some(rec) = reader.next_record()? {
-        for r in run.spent.drain(..) {
-            reader.recycle(r);
-        }
+        taskgroup::recycle(reader, &mut run.spent);
         run.report.records += 1;
         let s = parse(&rec, opt).map_err(|m| Error::data_at(&input, rec.line_no, m))?;
         let has_tasks = *tasks_mode.get_or_insert_with(|| rec.has(schema::TASK));
@@ -414,14 +410,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         if let Some(k) = label
             && (current != Some(Some(k)) || run.seg.as_ref().is_some_and(|g| !g.in_window))
         {
-            if run.seen.contains(&k) {
-                return Err(Error::data_at(
-                    &input,
-                    rec.line_no,
-                    format!("task {k} appears again after other samples (tasks must be contiguous)"),
-                ));
-            }
-            run.seen.push(k);
+            run.order.start(k, &input, rec.line_no)?;
             let st = run.stat.stats(s.t, opt.static_max);
             run.start(Some(k), &rec, &s, st)?;
         }

@@ -4,33 +4,17 @@ use nalgebra::Vector3;
 use serde_json::Value;
 
 use super::*;
-use imutraj_core::stream::{Reader, Writer};
-use imutraj_orient::synth::{self, N};
+use imutraj_orient::synth::{self, N, v3};
 use imutraj_orient::{self as orient, Gravity};
 
 fn run_zupt(input: &str, opt: &Options) -> Result<(Vec<Value>, Report)> {
-    let mut out = Vec::new();
-    let rep = {
-        let mut r = Reader::new(input.as_bytes(), "in");
-        process(&mut r, Writer::new(&mut out, "<stdout>"), opt, &mut |_| {})?
-    };
-    let recs = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    Ok((recs, rep))
+    synth::filter(input, |r, w| process(r, w, opt, &mut |_| {}))
 }
 
 fn oriented(g_true: f64, labels: bool) -> String {
     let m = synth::motion();
     let opt = orient::Options { beta: 0.0, gravity: Gravity::Model, static_max: 0.995, ..Default::default() };
-    let mut out = Vec::new();
-    {
-        let mut r = Reader::new(m.ndjson(labels, g_true).into_bytes().leak() as &[u8], "in");
-        orient::process(&mut r, Writer::new(&mut out, "<stdout>"), &opt, &mut |_| {}).unwrap();
-    }
-    String::from_utf8(out).unwrap()
-}
-
-fn v3(v: &Value) -> Vector3<f64> {
-    Vector3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+    synth::filter_text(&m.ndjson(labels, g_true), |r, w| orient::process(r, w, &opt, &mut |_| {})).unwrap().0
 }
 
 /// Mean absolute error per axis over the task's samples.

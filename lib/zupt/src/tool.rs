@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_core::schema;
 use imutraj_core::stream::{Reader, Record, Writer};
+use imutraj_core::taskgroup::{self, Tasks};
 
 use crate::detectors::{self, Detector};
 use crate::{Options, Report, TaskReport, ZvSource, integrate, velocity};
@@ -112,14 +112,18 @@ struct Run<'a, W: std::io::Write> {
     input: String,
     out: Writer<W>,
     report: Report,
-    seen: Vec<i64>,
     use_detector: bool,
-    /// Records written, to be given back to the reader (their buffers read the next task).
-    spent: Vec<Record>,
+    /// `None` until the first record says whether the stream has tasks.
+    tasks_mode: Option<bool>,
+    t_prev: Option<f64>,
+    /// Time of the record [`Tasks::label`] just read, s, for [`Tasks::add`].
+    t: f64,
+    /// The length of the last task, the capacity of the next one.
+    last_len: usize,
 }
 
 impl<W: std::io::Write> Run<'_, W> {
-    fn flush_task(&mut self, task: Task) -> Result<()> {
+    fn flush_task(&mut self, task: Task, spent: &mut Vec<Record>) -> Result<()> {
         let Task { label, items, refuse, null_acc, saturated } = task;
         let Some(first) = items.first() else { return Ok(()) };
         let mut rep = TaskReport {
@@ -149,7 +153,7 @@ impl<W: std::io::Write> Run<'_, W> {
             for mut it in items {
                 null_fields(&mut it.rec);
                 self.out.write(&it.rec)?;
-                self.spent.push(it.rec);
+                spent.push(it.rec);
             }
             self.report.skipped_tasks.push(label);
             self.report.tasks.push(rep);
@@ -181,7 +185,7 @@ impl<W: std::io::Write> Run<'_, W> {
             it.rec.set_f64s_pos0(schema::VEL_ZUPT, &z.vel[i]);
             it.rec.set_f64s_pos0(schema::POS_ZUPT, &pos_zupt[i]);
             self.out.write(&it.rec)?;
-            self.spent.push(it.rec);
+            spent.push(it.rec);
         }
         self.report.tasks.push(rep);
         Ok(())
@@ -191,12 +195,7 @@ impl<W: std::io::Write> Run<'_, W> {
 /// Run `zupt` on a stream: `input` (`None` = stdin) to stdout, the report also to
 /// `--report` (a failed run writes none); warnings to `diag`.
 pub fn run(input: Option<&Path>, opt: &Options, diag: &mut dyn FnMut(&str)) -> Result<Report> {
-    let mut reader = cli::reader(input)?;
-    let report = process(&mut reader, cli::stdout_writer(), opt, diag)?;
-    if let Some(path) = &opt.report {
-        cli::write_json(path, &report)?;
-    }
-    Ok(report)
+    taskgroup::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt, diag))
 }
 
 /// The body of [`run`] on any reader and writer; returns the report.
@@ -207,11 +206,10 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
     diag: &mut dyn FnMut(&str),
 ) -> Result<Report> {
     opt.check()?;
-    let input = reader.name().to_owned();
     let mut run = Run {
         opt,
         diag,
-        input: input.clone(),
+        input: reader.name().to_owned(),
         out,
         report: Report {
             tool: "zupt",
@@ -223,79 +221,71 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             tasks: Vec::new(),
             skipped_tasks: Vec::new(),
         },
-        seen: Vec::new(),
         use_detector: false,
-        spent: Vec::new(),
+        tasks_mode: None,
+        t_prev: None,
+        t: 0.0,
+        last_len: 0,
     };
-    let mut tasks_mode: Option<bool> = None;
-    let mut cur: Option<Task> = None;
-    let mut t_prev: Option<f64> = None;
-    let mut last_len = 0;
-    while let Some(mut rec) = reader.next_record()? {
-        run.report.records += 1;
-        let line = rec.line_no;
-        let at = |m: String| Error::data_at(&input, line, m);
-        if tasks_mode.is_none() {
-            tasks_mode = Some(rec.has(schema::TASK));
+    taskgroup::run(reader, &mut run)?;
+    run.out.flush()?;
+    Ok(run.report)
+}
+
+impl<W: std::io::Write> Tasks for Run<'_, W> {
+    type Group = Task;
+
+    fn label(&mut self, rec: &Record) -> Result<Option<Option<i64>>> {
+        self.report.records += 1;
+        let at = |m: String| Error::data_at(&self.input, rec.line_no, m);
+        if self.tasks_mode.is_none() {
+            self.tasks_mode = Some(rec.has(schema::TASK));
             let has_phase = rec.has(schema::PHASE);
-            run.use_detector = match opt.zv {
+            self.use_detector = match self.opt.zv {
                 ZvSource::Auto => !has_phase,
                 ZvSource::Phase => false,
                 ZvSource::Detector => true,
             };
-            if opt.zv == ZvSource::Phase && !has_phase {
+            if self.opt.zv == ZvSource::Phase && !has_phase {
                 return Err(at("--zero-velocity phase needs a `phase` field (from dynamos-segment)".into()));
             }
-            run.report.zero_velocity =
-                if run.use_detector { detector_name(opt.detector.kind) } else { "phase" };
+            self.report.zero_velocity =
+                if self.use_detector { detector_name(self.opt.detector.kind) } else { "phase" };
         }
-        let t = rec.f64(schema::T).map_err(at)?;
-        let label = if tasks_mode == Some(true) {
-            rec.i64_opt(schema::TASK).map_err(at)?.map(Some)
+        self.t = rec.f64(schema::T).map_err(at)?;
+        if self.tasks_mode == Some(true) {
+            Ok(rec.i64_opt(schema::TASK).map_err(at)?.map(Some))
         } else {
-            Some(None)
-        };
-        // Task boundaries.
-        let same = matches!((&cur, label), (Some(c), Some(l)) if c.label == l);
-        if !same {
-            if let Some(c) = cur.take() {
-                last_len = c.items.len();
-                run.flush_task(c)?;
-                for r in run.spent.drain(..) {
-                    reader.recycle(r);
-                }
-            }
-            if let Some(l) = label {
-                if let Some(k) = l {
-                    if run.seen.contains(&k) {
-                        return Err(at(format!(
-                            "task {k} appears again after other samples (tasks must be contiguous)"
-                        )));
-                    }
-                    run.seen.push(k);
-                }
-                cur = Some(Task::new(l, last_len));
-            }
+            Ok(Some(None))
         }
+    }
+
+    fn open(&mut self, label: Option<i64>) -> Task {
+        Task::new(label, self.last_len)
+    }
+
+    fn add(&mut self, task: Option<&mut Task>, mut rec: Record, spent: &mut Vec<Record>) -> Result<()> {
+        let (opt, t, line) = (self.opt, self.t, rec.line_no);
+        let at = |m: String| Error::data_at(&self.input, line, m);
         // Checked on every record, inside tasks or not: a stream that never went through
         // orient is an error, not a silently null output.
         if !rec.has(schema::ACC_FREE) {
             return Err(at("missing field `acc_free` (run orient first)".into()));
         }
         let acc_free = rec.vec3_opt(schema::ACC_FREE).map_err(at)?;
-        let dt = t_prev.map(|p| t - p);
-        t_prev = Some(t);
-        let Some(task) = cur.as_mut() else {
+        let dt = self.t_prev.map(|p| t - p);
+        self.t_prev = Some(t);
+        let Some(task) = task else {
             null_fields(&mut rec);
-            run.report.records_outside_tasks += 1;
-            run.out.write(&rec)?;
-            reader.recycle(rec);
-            continue;
+            self.report.records_outside_tasks += 1;
+            self.out.write(&rec)?;
+            spent.push(rec);
+            return Ok(());
         };
         let gap = rec.bool_opt(schema::GAP).map_err(at)?.unwrap_or(false);
         let sat = rec.bool_opt(schema::SAT).map_err(at)?.unwrap_or(false);
         task.check(opt, line, t, dt, gap, sat, acc_free.is_none());
-        let (zero, acc, gyr) = if run.use_detector {
+        let (zero, acc, gyr) = if self.use_detector {
             (false, rec.vec3(schema::ACC).map_err(at)?, rec.vec3(schema::GYR).map_err(at)?)
         } else {
             let phase = rec.i64_opt(schema::PHASE).map_err(at)?;
@@ -307,10 +297,11 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             (phase.unwrap_or(0) == 0, [0.0; 3], [0.0; 3])
         };
         task.items.push(Item { rec, t, acc_free, zero, acc, gyr });
+        Ok(())
     }
-    if let Some(c) = cur.take() {
-        run.flush_task(c)?;
+
+    fn close(&mut self, task: Task, spent: &mut Vec<Record>) -> Result<()> {
+        self.last_len = task.items.len();
+        self.flush_task(task, spent)
     }
-    run.out.flush()?;
-    Ok(run.report)
 }
