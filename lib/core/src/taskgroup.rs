@@ -82,7 +82,9 @@ pub fn run<R: BufRead, T: Tasks>(reader: &mut Reader<R>, tasks: &mut T) -> Resul
             }
         }
         tasks.add(cur.as_mut().map(|(_, g)| g), rec, &mut spent)?;
-        recycle(reader, &mut spent);
+        if !spent.is_empty() {
+            recycle(reader, &mut spent);
+        }
     }
     if let Some((_, group)) = cur.take() {
         tasks.close(group, &mut spent)?;

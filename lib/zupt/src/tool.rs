@@ -235,6 +235,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
 impl<W: std::io::Write> Tasks for Run<'_, W> {
     type Group = Task;
 
+    #[inline]
     fn label(&mut self, rec: &Record) -> Result<Option<Option<i64>>> {
         self.report.records += 1;
         let at = |m: String| Error::data_at(&self.input, rec.line_no, m);
@@ -264,6 +265,7 @@ impl<W: std::io::Write> Tasks for Run<'_, W> {
         Task::new(label, self.last_len)
     }
 
+    #[inline]
     fn add(&mut self, task: Option<&mut Task>, mut rec: Record, spent: &mut Vec<Record>) -> Result<()> {
         let (opt, t, line) = (self.opt, self.t, rec.line_no);
         let at = |m: String| Error::data_at(&self.input, line, m);
