@@ -6,10 +6,11 @@
 //! with its `input:line` shape and exit statuses (`error`), the line splitter under the
 //! reader and second passes (`lines`), temporary files (`temp`), an input read twice in
 //! bounded memory (`twopass`), spill files of numbers (`spill`), Markdown tables (`table`),
-//! the `imutraj-stream` subcommands (`stream_tool`) and the shared `main` of every tool
-//! (`cli`). It knows no algorithm: the stage crates depend on it, never the other way
-//! round. Inside it the modules depend one way:
-//! error ← number ← lines, temp ← stream, twopass ← spill ← cli.
+//! the shared `main` of every tool (`cli`), the driver of tools that work a task at a time
+//! (`taskgroup`) and the `imutraj-stream` subcommands (`stream_tool`). It knows no
+//! algorithm: the stage crates depend on it, never the other way round. Inside it the
+//! modules depend one way: error ← number ← lines, temp ← stream, twopass ← spill ← cli ←
+//! taskgroup, stream_tool.
 
 pub mod cli;
 pub mod error;
@@ -20,6 +21,7 @@ pub mod spill;
 pub mod stream;
 pub mod stream_tool;
 pub mod table;
+pub mod taskgroup;
 pub mod temp;
 pub mod twopass;
 

@@ -7,6 +7,7 @@ use serde_json::Value;
 
 use super::*;
 use imutraj_core::error::Error;
+use imutraj_core::stream::Writer;
 
 fn testdata(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/import").join(p)
@@ -385,6 +386,6 @@ fn format_detection() {
     let e = run_imu(&imu(testdata("c3d/pc_int.c3d"))).unwrap_err();
     assert!(e.to_string().contains("use mocap-import"), "{e}");
     // --format forces: a Nexus file read as C3D is refused cleanly.
-    let o = MocapOptions { format: Some("c3d".into()), ..mocap(testdata("ue_adl/ADL001DR1_head.csv")) };
+    let o = MocapOptions { format: Some(MocapFormat::C3d), ..mocap(testdata("ue_adl/ADL001DR1_head.csv")) };
     assert!(run_mocap(&o).unwrap_err().to_string().contains("not a C3D file"));
 }

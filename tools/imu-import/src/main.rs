@@ -56,7 +56,7 @@ fn main() -> ExitCode {
     imutraj_core::cli::run("imu-import", || {
         let o = imutraj_import::ImuOptions {
             file: a.file,
-            format: a.format,
+            format: a.format.as_deref().map(str::parse).transpose()?,
             columns: a.columns,
             time: a.time,
             time_unit: a.time_unit,
@@ -67,6 +67,6 @@ fn main() -> ExitCode {
             regions: a.regions,
             sensor: a.sensor,
         };
-        imutraj_import::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
+        imutraj_import::tool::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }

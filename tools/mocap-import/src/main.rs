@@ -40,12 +40,12 @@ fn main() -> ExitCode {
     imutraj_core::cli::run("mocap-import", || {
         let o = imutraj_import::MocapOptions {
             file: a.file,
-            format: a.format,
+            format: a.format.as_deref().map(str::parse).transpose()?,
             markers: a.markers,
             keep_prefix: a.keep_prefix,
             units: a.units,
             rate: a.rate,
         };
-        imutraj_import::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
+        imutraj_import::tool::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }
