@@ -164,7 +164,7 @@ fn exclusions(rules: &[String], why: &[String]) -> Result<Vec<Exclusion>> {
 
 /// `score`: per-task errors, their aggregation and the Table 3.1 layout; the count of
 /// pairs that could not be scored goes to `diag`.
-pub fn score(a: &ScoreArgs, diag: &mut dyn Write) -> Result<()> {
+pub fn score(a: &ScoreArgs, diag: &mut dyn FnMut(&str)) -> Result<()> {
     let methods: Vec<Method> =
         a.est.iter().map(|e| Method::parse(e).map_err(Error::usage)).collect::<Result<_>>()?;
     let excl = exclusions(&a.exclude, &a.exclude_why)?;
@@ -206,12 +206,11 @@ pub fn score(a: &ScoreArgs, diag: &mut dyn Write) -> Result<()> {
         (s, methods, reference)
     };
     if !scored.skipped.is_empty() {
-        let _ = writeln!(
-            diag,
-            "score: skipped {} (task, method) pair{} that could not be scored (see the `skipped` rows or the table's Skipped line)",
+        diag(&format!(
+            "skipped {} (task, method) pair{} that could not be scored (see the `skipped` rows or the table's Skipped line)",
             scored.skipped.len(),
             if scored.skipped.len() == 1 { "" } else { "s" }
-        );
+        ));
     }
     let mut w = cli::stdout_writer();
     match a.format {
@@ -319,7 +318,7 @@ fn read_rows(inputs: &[PathBuf], methods: &[Method], excl: &[Exclusion]) -> Resu
 
 /// `score slides`: per-slide final displacement, Table 2.1 and the tests; skipped slides and
 /// clipped Lilliefors p go to `diag`.
-pub fn slides(a: &SlidesArgs, diag: &mut dyn Write) -> Result<()> {
+pub fn slides(a: &SlidesArgs, diag: &mut dyn FnMut(&str)) -> Result<()> {
     let (inputs, opts, format) = (&a.inputs, &a.opts, a.format);
     if !(opts.alpha > 0.001 - 1e-12 && opts.alpha <= 0.5) {
         return Err(Error::usage(format!("--alpha must be in [0.001, 0.5] (got {})", opts.alpha)));
@@ -332,13 +331,12 @@ pub fn slides(a: &SlidesArgs, diag: &mut dyn Write) -> Result<()> {
         )));
     }
     for k in &s.skipped {
-        let _ = writeln!(diag, "score: skipped {} movement {}: {}", k.input, k.movement, k.reason);
+        diag(&format!("skipped {} movement {}: {}", k.input, k.movement, k.reason));
     }
     for r in &s.summaries {
         for (what, l) in [("mocap", &r.lillie_ref), ("IMU", &r.lillie_est)] {
             if let Some(c) = l.as_ref().and_then(|l| l.p_clip) {
-                let _ =
-                    writeln!(diag, "score: warning: {} Lilliefors ({what}): {}", r.direction, c.warning());
+                diag(&format!("warning: {} Lilliefors ({what}): {}", r.direction, c.warning()));
             }
         }
     }

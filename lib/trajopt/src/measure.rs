@@ -12,7 +12,6 @@
 //! in order of first appearance; a single subject's line is a valid `--subject` file.
 
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 use super::for_each_task;
@@ -44,7 +43,7 @@ impl Acc {
 
 /// Measure h1, h2, h3 and x_drink per subject from `field` (default `ref_task`) over every
 /// input (standard input when none); tasks without their four phases are named on `diag`.
-pub fn measure(inputs: &[std::path::PathBuf], field: &str, diag: &mut dyn Write) -> Result<()> {
+pub fn measure(inputs: &[std::path::PathBuf], field: &str, diag: &mut dyn FnMut(&str)) -> Result<()> {
     let mut subjects: BTreeMap<String, Acc> = BTreeMap::new();
     let paths: Vec<Option<&Path>> =
         if inputs.is_empty() { vec![None] } else { inputs.iter().map(|p| Some(p.as_path())).collect() };
@@ -64,7 +63,7 @@ pub fn measure(inputs: &[std::path::PathBuf], field: &str, diag: &mut dyn Write)
                 let ph = match Phases::find(&labels) {
                     Ok(p) => p,
                     Err(why) => {
-                        let _ = writeln!(diag, "trajopt: {name}:{first_line}: task {k} skipped: {why}");
+                        diag(&format!("{name}:{first_line}: task {k} skipped: {why}"));
                         return Ok(());
                     }
                 };

@@ -3,7 +3,6 @@
 //! [`Config`], and the run, `costs` and `measure` subcommands. Messages about skipped tasks
 //! go to the `diag` sink the caller passes (the tool's stderr), never straight to stderr.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use super::costs::{self, Ends, Kind, Norm, Term};
@@ -218,7 +217,7 @@ pub fn config(a: &RunOptions) -> Result<Config> {
 
 /// `trajopt` without a subcommand: add `pos_mj` and `pos_opt` to every task sample of the
 /// stream, write the `--report` file; skipped tasks are named on `diag`.
-pub fn run(opts: &RunOptions, diag: &mut dyn Write) -> Result<Report> {
+pub fn run(opts: &RunOptions, diag: &mut dyn FnMut(&str)) -> Result<Report> {
     let cfg = &config(opts)?;
     let subject_path = opts.subject.as_deref().ok_or_else(|| Error::usage("--subject FILE is required"))?;
     let (input, report) = (opts.input.as_deref(), opts.report.as_deref());
@@ -251,7 +250,7 @@ pub fn run(opts: &RunOptions, diag: &mut dyn Write) -> Result<Report> {
             };
             match task_data(name, recs, &cfg.zupt_field, cfg.max_step_dev, cfg.allow_saturated)? {
                 Err(Skip { line, why }) => {
-                    let _ = writeln!(diag, "trajopt: {name}:{line}: task {k} skipped: {why}");
+                    diag(&format!("{name}:{line}: task {k} skipped: {why}"));
                     for rec in recs.iter_mut() {
                         rec.set_raw(schema::POS_MJ, "null");
                         rec.set_raw(schema::POS_OPT, "null");
@@ -298,7 +297,7 @@ pub fn run(opts: &RunOptions, diag: &mut dyn Write) -> Result<Report> {
 
 /// `trajopt costs`: every functional for fields `a` and `b`, per task and axis, as NDJSON;
 /// tasks that cannot be scored are named on `diag`.
-pub fn costs(opts: &CostsOptions, diag: &mut dyn Write) -> Result<()> {
+pub fn costs(opts: &CostsOptions, diag: &mut dyn FnMut(&str)) -> Result<()> {
     let (input, a, b, norm) = (opts.input.as_deref(), opts.a.as_str(), opts.b.as_str(), opts.norm);
     let subject = opts.subject.as_deref().map(Subject::load).transpose()?;
     let mut w = cli::stdout_writer();
@@ -311,7 +310,7 @@ pub fn costs(opts: &CostsOptions, diag: &mut dyn Write) -> Result<()> {
             {
                 (Ok(x), Ok(y)) => (x, y),
                 (Err(Skip { line, why }), _) | (_, Err(Skip { line, why })) => {
-                    let _ = writeln!(diag, "trajopt: {name}:{line}: task {k} skipped: {why}");
+                    diag(&format!("{name}:{line}: task {k} skipped: {why}"));
                     return Ok(());
                 }
             };
@@ -358,6 +357,6 @@ pub fn costs(opts: &CostsOptions, diag: &mut dyn Write) -> Result<()> {
 }
 
 /// `trajopt measure`: h1, h2, h3 and x_drink per subject, as NDJSON.
-pub fn measure(opts: &MeasureOptions, diag: &mut dyn Write) -> Result<()> {
+pub fn measure(opts: &MeasureOptions, diag: &mut dyn FnMut(&str)) -> Result<()> {
     super::measure::measure(&opts.inputs, &opts.field, diag)
 }

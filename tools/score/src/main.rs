@@ -41,7 +41,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     imutraj_core::cli::run("score", || {
-        let diag = &mut std::io::stderr();
+        let diag = &mut |w: &str| eprintln!("score: {w}");
         match &cli.cmd {
             Some(Cmd::Slides(s)) => tool::slides(s, diag),
             Some(Cmd::Segments(s)) => tool::segments(s),

@@ -40,7 +40,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let args = Args::parse();
     imutraj_core::cli::run("trajopt", || {
-        let diag = &mut std::io::stderr();
+        let diag = &mut |w: &str| eprintln!("trajopt: {w}");
         match &args.cmd {
             None => tool::run(&args.run, diag).map(drop),
             Some(Cmd::Costs(o)) => tool::costs(o, diag),
