@@ -26,6 +26,7 @@ unit:
 	$(CARGO) test --workspace --locked
 
 lint:
+	@python3 scripts/check_layout.py
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
 

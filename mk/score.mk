@@ -3,7 +3,7 @@ BENCHES += score
 
 .PHONY: score-validate
 # Recompute the SciPy/statsmodels/Monte-Carlo reference values written into the tests of
-# lib/src/score/stats (skips when Python with scipy and statsmodels is missing).
+# lib/score/src/stats (skips when Python with scipy and statsmodels is missing).
 score-validate:
 	@if python3 -c "import scipy, statsmodels" 2>/dev/null; then \
 	  python3 scripts/score/reference_stats.py | grep '^//'; \

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Reference values for lib/src/score/stats/*.rs tests (run once; numbers pasted into the tests).
+"""Reference values for lib/score/src/stats/*.rs tests (run once; numbers pasted into the tests).
 
 statsmodels 0.15.0 lilliefors(pvalmethod='table') and scipy 1.17.1 ttest_rel. The samples
 are printed with 17 significant digits so the Rust tests use exactly the same numbers.

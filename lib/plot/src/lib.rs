@@ -1,5 +1,5 @@
 //! Figures with plotters: SVG, or PNG when the output name ends in `.png`. Text is measured
-//! and drawn with an embedded DejaVu Sans subset (`lib/assets/fonts/`, plotters' `ab_glyph`
+//! and drawn with an embedded DejaVu Sans subset (`lib/plot/assets/fonts/`, plotters' `ab_glyph`
 //! backend), so the figures look the same on a fresh machine without system fonts.
 //!
 //! - [`task`]: one task's reference and estimated trajectories per axis (thesis fig. 3.17)
@@ -127,7 +127,7 @@ mod tests {
     fn embedded_font_registers_and_measures_text() {
         use plotters::style::{FontDesc, FontFamily, FontStyle};
         // TrueType magic; the glyph coverage (every character the labels use, incl. ‖ ± ² µ −)
-        // was checked with fontTools when the subset was made (lib/assets/fonts/README.md).
+        // was checked with fontTools when the subset was made (lib/plot/assets/fonts/README.md).
         assert_eq!(&super::FONT[..4], &[0, 1, 0, 0]);
         super::register_fonts();
         let f = FontDesc::new(FontFamily::SansSerif, 20.0, FontStyle::Normal);
