@@ -1,6 +1,6 @@
-//! The one line splitter of a stream: [`read_line`] under the record reader
-//! ([`crate::stream::Reader`]) and under [`Lines`], a second pass over a stream's lines,
-//! so both see the same lines; and [`LineMap`], the input line numbers of records kept.
+//! The one line splitter of the workspace: [`read_line`] under the record reader
+//! ([`crate::stream::Reader`]), under [`Lines`], a second pass over a stream's lines, and
+//! under the CSV importers' reader (imutraj-import), so all see the same lines; and [`LineMap`], the input line numbers of records kept.
 
 use std::io::BufRead;
 

@@ -10,6 +10,7 @@
 use std::io::BufRead;
 
 use imutraj_core::error::{Error, Result};
+use imutraj_core::lines;
 
 /// Longest accepted line (bytes).
 pub const MAX_LINE: usize = 16 << 20;
@@ -70,9 +71,9 @@ impl<R: BufRead> Lines<R> {
             return Ok(Some(&self.text));
         }
         self.buf.clear();
-        let limit = self.max_line as u64 + 1;
-        let n = std::io::Read::take(&mut self.src, limit)
-            .read_until(b'\n', &mut self.buf)
+        // The stream reader's splitter, so CSV and NDJSON lines end at the same bytes.
+        let limit = self.max_line + 1;
+        let n = lines::read_line(&mut self.src, &mut self.buf, limit)
             .map_err(|e| Error::io(self.name.clone(), &e))?;
         if n == 0 {
             return Ok(None);
@@ -80,7 +81,7 @@ impl<R: BufRead> Lines<R> {
         self.line_no += 1;
         if self.buf.last() == Some(&b'\n') {
             self.buf.pop();
-        } else if n as u64 == limit {
+        } else if n == limit {
             return Err(self.err(format!("line longer than {} bytes", self.max_line)));
         }
         if self.buf.last() == Some(&b'\r') {
