@@ -1,14 +1,16 @@
 # imutraj — two commands do everything:
 #   make        build, then run the main job (the chapter reproductions) on embedded data
 #   make test   every test, then fmt and clippy
-# Each area adds its own targets in mk/<area>.mk and appends to MAIN_JOBS / BENCHES.
+# Each area adds its own targets in mk/<area>.mk and appends to MAIN_JOBS / BENCHES /
+# VALIDATIONS.
 
 CARGO ?= cargo
 RELEASE := target/release
 MAIN_JOBS :=
 BENCHES :=
+VALIDATIONS :=
 
-.PHONY: all build test unit lint bench clean
+.PHONY: all build test unit lint bench validate clean
 
 all: build main-jobs
 
@@ -32,6 +34,11 @@ lint:
 
 bench: build
 	@scripts/bench.sh $(BENCHES)
+
+# Every validation against ground truth or peer outputs (simulated cohorts, shared data);
+# each area appends its target to VALIDATIONS. Minutes to an hour: not part of make test.
+validate: $(VALIDATIONS)
+	@echo "make validate: done ($(VALIDATIONS))"
 
 clean:
 	$(CARGO) clean

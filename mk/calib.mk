@@ -3,6 +3,7 @@
 # point IMUCAL_PATH at an unpacked imucal wheel to also check that imucal reads our files).
 BENCHES += calib
 
+VALIDATIONS += calib-validate
 .PHONY: calib-validate
 calib-validate: build
 	@if command -v python3 > /dev/null; then python3 scripts/calib_validate.py; else echo "calib-validate: skipped (no python3)"; fi

@@ -2,6 +2,7 @@
 # docs/zupt.md).
 BENCHES += orient
 
+VALIDATIONS += orient-validate
 .PHONY: orient-validate orient-ahrs orient-broad
 
 orient-validate: orient-ahrs orient-broad zupt-cohort

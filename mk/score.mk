@@ -1,6 +1,7 @@
 # score: benchmark section and the validation of its statistics against Python.
 BENCHES += score
 
+VALIDATIONS += score-validate
 .PHONY: score-validate
 # Recompute the SciPy/statsmodels/Monte-Carlo reference values written into the tests of
 # lib/score/src/stats (skips when Python with scipy and statsmodels is missing).

@@ -7,6 +7,7 @@ BENCHES += segment
 SEGMENT_OUT ?= results/segment
 SEGMENT_VALIDATE := $(RELEASE)/examples/validate
 
+VALIDATIONS += validate-segment
 .PHONY: validate-segment $(SEGMENT_VALIDATE)
 
 $(SEGMENT_VALIDATE):

@@ -1,5 +1,6 @@
 BENCHES += trajopt
 
+VALIDATIONS += trajopt-validate
 .PHONY: trajopt-validate
 
 # Validation of trajopt on synthetic cohorts (11 subjects × 3 trials × 25 tasks each):

@@ -2,8 +2,8 @@
 """Check the workspace's shape (issue 22), from `cargo metadata` and the source files.
 
 - Layering: the I/O core depends on no imutraj crate; the shared numerics only on the core;
-  each stage crate only on the core and the numerics; the simulator also on trajopt (whose
-  reference it synthesises); the figures on score; no tool on the facade `imutraj`.
+  each stage crate only on the core and the numerics; the simulator also on the stages whose
+  validation harnesses it holds (trajopt, segment); the figures on score; no tool on the facade `imutraj`.
 - A tool's main.rs only maps flags: at most 150 lines.
 - A library file over 600 lines says why in its module doc (a `//!` line naming the
   600-line limit, e.g. "Over 600 lines because …").
@@ -20,7 +20,7 @@ CORE, MATH = "imutraj-core", "imutraj-math"
 STAGES = ["calib", "align", "segment", "orient", "zupt", "trajopt", "score", "import"]
 ALLOWED = {CORE: set(), MATH: {CORE}}
 ALLOWED.update({f"imutraj-{s}": {CORE, MATH} for s in STAGES})
-ALLOWED["imutraj-sim"] = {CORE, MATH, "imutraj-trajopt"}
+ALLOWED["imutraj-sim"] = {CORE, MATH, "imutraj-trajopt", "imutraj-segment"}
 ALLOWED["imutraj-plot"] = {CORE, MATH, "imutraj-score"}
 MAIN_MAX, LIB_MAX = 150, 600
 

@@ -6,8 +6,8 @@
 //! - [`tasks`]: the split of a recording into K drinking tasks (thesis §3.3.2);
 //! - [`events`]: the event correction to four phases per task (thesis §3.3.1);
 //! - [`tool`]: the stream filter and its report; [`slides`] and [`slides::tool`]: the
-//!   workbench slides and their filter (`slide-segment`); [`validate`]: comparison against the
-//!   simulator's truth;
+//!   workbench slides and their filter (`slide-segment`) (the comparison against the
+//!   simulator's truth is `imutraj_sim::segment_validate`);
 //! - [`series`]: the [`series::Series`] trait the segmentation reads Ω and `t` through, in
 //!   memory or on disk ([`imutraj_core::spill`]; the tool's Ω comes from the streaming zero-phase
 //!   filter [`imutraj_math::filter::zerophase`]: bounded memory, issue 10).
@@ -20,7 +20,6 @@ pub mod series;
 pub mod slides;
 pub mod tasks;
 pub mod tool;
-pub mod validate;
 
 /// The old path of [`slides::tool`].
 pub use slides::tool as slides_tool;

@@ -5,10 +5,16 @@
 //! ([`motion`]), sampled by an LSM9DS1-class IMU model on its own drifting clock and by a
 //! 100 Hz marker-cluster mocap ([`sensor`]), written as four files ([`write`]). See
 //! `docs/imu-sim.md` for the protocols, the sensor model and its sources, and the files.
+//!
+//! The validation harnesses live here too, beside the truth they score against:
+//! [`trajopt_harness`] (trajopt's synthetic cohorts: `trajopt synth|from-truth|eval`) and
+//! [`segment_validate`] (DynAMoS against the r2g phases: `make validate-segment`). `make
+//! validate` runs every validation of the workspace.
 
 pub mod from_mocap;
 pub mod motion;
 pub mod protocols;
+pub mod segment_validate;
 pub mod sensor;
 pub mod tool;
 pub mod trajopt_harness;

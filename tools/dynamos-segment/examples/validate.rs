@@ -2,13 +2,13 @@
 //!
 //! `cargo run --release -p dynamos-segment --example validate -- DIR [--merge-rule code]
 //! [--threshold otsu] [--json OUT]`: every `DIR/sNN_tM/` (or DIR itself) is segmented with
-//! `--tasks K` and scored (see `imutraj_segment::validate`); prints the cohort summary.
+//! `--tasks K` and scored (see `imutraj_sim::segment_validate`); prints the cohort summary.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use imutraj_segment::Params;
-use imutraj_segment::validate::{recordings, score_recording, summarise};
+use imutraj_sim::segment_validate::{recordings, score_recording, summarise};
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);

@@ -1,4 +1,5 @@
-//! Validation of the segmentation against the `imu-sim r2g` ground truth.
+//! Validation of the segmentation (imutraj-segment) against the `imu-sim r2g` ground truth;
+//! beside the other validation harnesses in the simulator crate, which owns the truth.
 //!
 //! What is compared: the raw simulator IMU stream (`imu.ndjson`, IMU clock) is corrected
 //! with the simulator's own gyroscope calibration from `meta.json` (ω = M_g⁻¹ (gyr − b_g),
@@ -22,9 +23,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use serde_json::Value;
 
-use super::{Params, segment};
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
+use imutraj_segment::{Params, segment};
 
 /// The truth needed from `meta.json`.
 #[derive(Debug, Clone)]
@@ -247,7 +248,7 @@ mod tests {
     /// the test pins so that a change there is seen.
     #[test]
     fn two_simulated_recordings() {
-        use imutraj_sim::{Common, Noise, R2g, r2g};
+        use crate::{Common, Noise, R2g, r2g};
         let dir = std::env::temp_dir().join(format!("imutraj-segment-validate-{}", std::process::id()));
         let c = Common { out: dir.clone(), seed: 7, noise: Noise::Typical };
         r2g(&c, &R2g { subjects: 2, trials: 1, tasks: 25, only: None, creepers: vec![2] }).unwrap();
