@@ -98,7 +98,8 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
 }
 
 /// Run a stream filter: `input` (`None` = stdin) through `process` to stdout, then its
-/// report to `report` when one is asked for (a failed run writes no report).
+/// report to `report` when one is asked for (a failed run writes no report); the report is
+/// also returned to the caller.
 pub fn filter<T: Serialize>(
     input: Option<&Path>,
     report: Option<&Path>,
@@ -106,13 +107,13 @@ pub fn filter<T: Serialize>(
         &mut Reader<Box<dyn BufRead + Send>>,
         Writer<BufWriter<std::io::StdoutLock<'static>>>,
     ) -> Result<T>,
-) -> Result<()> {
+) -> Result<T> {
     let mut reader = reader(input)?;
     let rep = process(&mut reader, stdout_writer())?;
     if let Some(path) = report {
         write_json(path, &rep)?;
     }
-    Ok(())
+    Ok(rep)
 }
 
 /// Write a JSON report, pretty-printed with a final newline; same value, same bytes.

@@ -7,14 +7,10 @@
 //! recycled ([`Reader::recycle`]) so their buffers read the next ones, which keeps the
 //! memory of an hours-long stream to one task.
 
-use std::io::{BufRead, BufWriter};
-use std::path::Path;
+use std::io::BufRead;
 
-use serde::Serialize;
-
-use crate::cli;
 use crate::error::{Error, Result};
-use crate::stream::{Reader, Record, Writer};
+use crate::stream::{Reader, Record};
 
 /// Task labels in stream order, to refuse a task that comes back after other samples.
 #[derive(Debug, Default)]
@@ -99,25 +95,10 @@ pub fn recycle<R: BufRead>(reader: &mut Reader<R>, spent: &mut Vec<Record>) {
     }
 }
 
-/// Run a per-task filter: [`cli::filter`] (`input` through `process` to stdout, the report
-/// also to `report` when asked for), with the report returned to the caller.
-pub fn filter<T: Serialize>(
-    input: Option<&Path>,
-    report: Option<&Path>,
-    process: impl FnOnce(
-        &mut Reader<Box<dyn BufRead + Send>>,
-        Writer<BufWriter<std::io::StdoutLock<'static>>>,
-    ) -> Result<T>,
-) -> Result<T> {
-    let mut kept = None;
-    let slot = &mut kept;
-    cli::filter(input, report, move |r, w| Ok(&*slot.insert(process(r, w)?)))?;
-    kept.ok_or_else(|| Error::data("the filter returned no report"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stream::Writer;
 
     /// Groups by `task`, records each group's label and size.
     struct Count {

@@ -52,7 +52,9 @@ pub struct FixedReport {
     pub records: usize,
 }
 
-pub fn run(input: Option<&Path>, opt: &FixedOptions) -> Result<()> {
+/// Run `orient --fixed-frame` on a stream: `input` (`None` = stdin) to stdout, the report
+/// also to `--report` (a failed run writes none).
+pub fn run(input: Option<&Path>, opt: &FixedOptions) -> Result<FixedReport> {
     cli::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt))
 }
 

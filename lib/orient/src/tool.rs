@@ -8,6 +8,7 @@ use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_core::schema;
 use imutraj_core::stream::{Reader, Record, Writer};
@@ -343,7 +344,7 @@ impl<W: std::io::Write> Run<'_, W> {
 /// Run `orient` on a stream: `input` (`None` = stdin) to stdout, the report also to
 /// `--report` (a failed run writes none); warnings to `diag`.
 pub fn run(input: Option<&Path>, opt: &Options, diag: &mut dyn FnMut(&str)) -> Result<Report> {
-    taskgroup::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt, diag))
+    cli::filter(input, opt.report.as_deref(), |r, w| process(r, w, opt, diag))
 }
 
 /// The body of [`run`] on any reader and writer; returns the report.

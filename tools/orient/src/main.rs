@@ -67,7 +67,9 @@ fn main() -> ExitCode {
     let a = Args::parse();
     if let Some(window_s) = a.fixed_frame {
         let opt = FixedOptions { window_s, static_gyr: a.static_gyr, report: a.report };
-        return imutraj_core::cli::run("orient", || imutraj_orient::fixed::run(a.input.as_deref(), &opt));
+        return imutraj_core::cli::run("orient", || {
+            imutraj_orient::fixed::run(a.input.as_deref(), &opt).map(drop)
+        });
     }
     let opt = Options {
         beta: a.beta,
