@@ -7,10 +7,11 @@ set -euo pipefail
 [ $# -eq 2 ] || { echo "usage: $0 OLD NEW" >&2; exit 2; }
 old=${1%/} new=${2%/}
 pass=0 fail=0
-norm() { sed -e "s|$new|$old|g" -e '/"solve_ms"/d' "$1"; }
+clock='/"solve_ms"/d; / s wall on this machine/d'
+norm() { sed -e "s|$new|$old|g" -e "$clock" "$1"; }
 while IFS= read -r f; do
   if [ ! -f "$new/$f" ]; then echo "missing in $new: $f"; fail=$((fail + 1)); continue; fi
-  if cmp -s <(norm "$new/$f") <(sed -e '/"solve_ms"/d' "$old/$f"); then pass=$((pass + 1))
+  if cmp -s <(norm "$new/$f") <(sed -e "$clock" "$old/$f"); then pass=$((pass + 1))
   else echo "differs: $f"; fail=$((fail + 1)); fi
 done < <(cd "$old" && find . -type f | sort)
 extra=$(comm -13 <(cd "$old" && find . -type f | sort) <(cd "$new" && find . -type f | sort) | wc -l)
