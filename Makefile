@@ -5,7 +5,7 @@
 # VALIDATIONS.
 
 CARGO ?= cargo
-RELEASE := target/release
+RELEASE ?= $(or $(CARGO_TARGET_DIR),target)/release
 MAIN_JOBS :=
 BENCHES :=
 VALIDATIONS :=
