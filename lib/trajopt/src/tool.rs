@@ -100,8 +100,9 @@ pub struct RunOptions {
     /// there; 0 = off.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 0.0))]
     pub drift_scale: f64,
-    /// Field with the estimate to refine.
-    #[cfg_attr(feature = "clap", arg(long, default_value = "pos_zupt"))]
+    /// Field with the estimate to refine, the optimiser's initial estimate and tie (e.g.
+    /// `--init pos_rts`, the zupt smoother's trajectory).
+    #[cfg_attr(feature = "clap", arg(long, visible_alias = "init", default_value = "pos_zupt"))]
     pub field: String,
     /// L-BFGS: hard cap on iterations per axis.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 20_000))]
