@@ -36,7 +36,7 @@ for side, pre in (("left_sensor", "L"), ("right_sensor", "R")):
     dump(f"{out}/gaitmap_{pre}_imu.ndjson", ({"t": k / 204.8, "gyr": g[k].tolist()} for k in range(len(g))))
     dump(f"{out}/gaitmap_{pre}_mocap.ndjson", ({"t": round(k / 100, 2), "markers": {n: (mc[f"{pre}_{n}"].values[k] / 1000).tolist() for n in ("FCC", "TOE", "FM5")}} for k in range(len(mc))))
 PY
-printf '%-44s %8s %12s %10s %9s %8s\n' recording shift_s delay_s error_ms drift_ppm r
+printf '%-44s %8s %12s %10s %9s %8s %7s %7s\n' recording shift_s delay_s error_ms drift_ppm r resid rot_deg
 for mocap in "$OUT"/*_mocap.ndjson; do
   name=$(basename "$mocap" _mocap.ndjson)
   case $name in
@@ -46,9 +46,30 @@ for mocap in "$OUT"/*_mocap.ndjson; do
   for s in $shifts; do
     imu="$OUT/${name}_imu_${s}.ndjson"; [ -f "$imu" ] || imu="$OUT/${name}_imu.ndjson"
     if "$BIN" --mocap "$mocap" "${extra[@]}" --report "$OUT/rep.json" "$imu" > /dev/null 2> "$OUT/err.txt"; then
-      python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); s=float(sys.argv[3]); print("%-44s %8.3f %12.5f %10.2f %9.2f %8.3f" % (sys.argv[2], s, r["delay_s"], 1e3*(r["delay_s"]-s), r["drift_ppm"], r["peak_correlation"]))' "$OUT/rep.json" "$name" "$s"
+      python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); s=float(sys.argv[3]); p=r["pairing"]; print("%-44s %8.3f %12.5f %10.2f %9.2f %8.3f %7.3f %7.1f" % (sys.argv[2], s, r["delay_s"], 1e3*(r["delay_s"]-s), r["drift_ppm"], r["peak_correlation"], p["residual_ratio"], p["rotation_deg"]))' "$OUT/rep.json" "$name" "$s"
     else
       printf '%-44s %8s  error: %s\n' "$name" "$s" "$(cut -c1-150 "$OUT/err.txt")"
     fi
   done
+done
+
+# Wrong pairings of real recordings (project issue 19 item 1): each IMU against another
+# recording's mocap (the other foot; the next BROAD trial). Every one must be refused; the
+# residual ratio is printed with --max-residual inf where the clock search finds a delay.
+echo
+printf '%-44s %-36s %s\n' imu mocap verdict
+mocaps=("$OUT"/*_mocap.ndjson)
+for i in "${!mocaps[@]}"; do
+  a=$(basename "${mocaps[$i]}" _mocap.ndjson); b=$(basename "${mocaps[$(( (i + 1) % ${#mocaps[@]} ))]}" _mocap.ndjson)
+  imu="$OUT/${a}_imu_0.0.ndjson"; [ -f "$imu" ] || imu="$OUT/${a}_imu.ndjson"
+  extra=(); case $b in gaitmap_*) extra=(--cluster FCC,TOE,FM5) ;; esac
+  if "$BIN" --mocap "$OUT/${b}_mocap.ndjson" "${extra[@]}" "$imu" > /dev/null 2> "$OUT/err.txt"; then
+    verdict="ACCEPTED (wrong)"
+  else
+    verdict="refused: $(sed 's/^[^:]*: [^:]*: //' "$OUT/err.txt" | cut -c1-60)"
+    if "$BIN" --mocap "$OUT/${b}_mocap.ndjson" "${extra[@]}" --max-residual inf --report "$OUT/rep.json" "$imu" > /dev/null 2>&1; then
+      verdict="$verdict (residual $(python3 -c 'import json,sys; print("%.2f" % json.load(open(sys.argv[1]))["pairing"]["residual_ratio"])' "$OUT/rep.json"))"
+    fi
+  fi
+  printf '%-44s %-36s %s\n' "$a" "$b" "$verdict"
 done

@@ -32,6 +32,7 @@ mod markers;
 pub mod mocap;
 mod ondisk;
 pub mod options;
+pub mod pairing;
 mod pass2;
 pub mod report;
 pub mod resample;

@@ -219,7 +219,21 @@ pub fn read_mocap(opts: &Options) -> Result<Mocap> {
     let max_gap = (opts.max_gap_s * fs + 1e-9).floor().max(0.0) as usize;
     let mut rep = MarkerReport { max_gap_frames: max_gap, ..Default::default() };
     let oi = opts.origin.as_ref().and_then(|o| names.iter().position(|n| n == o)).unwrap_or(0);
-    let (b, with_pose) = marker_frames(&t, raw, names.len(), max_gap, design.as_ref(), oi, &names, &mut rep)?;
+    let (b, with_pose, mut sizes) =
+        marker_frames(&t, raw, names.len(), max_gap, design.as_ref(), oi, &names, &mut rep)?;
+    if let Some(size) = imutraj_math::median::matlab(&mut sizes)
+        && size > MAX_CLUSTER_M
+    {
+        return Err(Error::data_in(
+            name,
+            format!(
+                "the cluster markers {} are {size:.1} m apart (median): a marker cluster spans a few \
+                 centimetres, so these coordinates look like millimetres written as metres (mocap-import \
+                 converts lab files to metres)",
+                names[..3].join(", ")
+            ),
+        ));
+    }
     if with_pose == 0 {
         return Err(Error::data_in(
             name,
@@ -262,8 +276,16 @@ fn rigid_frames(t: &Spill, raw: &Spill) -> Result<Spill> {
     bw.finish()
 }
 
+/// Largest plausible cluster size, m: the longer of |X − O| and |Y − O|, median over the
+/// frames. A forearm cluster spans 5–15 cm and even a large rigid body well under a metre;
+/// millimetres written as metres make it tens of metres (project issue 19, item 6).
+pub const MAX_CLUSTER_M: f64 = 2.0;
+/// Frames whose cluster size enters the median (bounded memory; the first ones with a pose).
+const SIZE_FRAMES: usize = 10_000;
+
 /// Markers: gaps filled, filtered (forward pass to per-marker spills, backward pass while
-/// `B` is written), cluster frame and rate. Returns `B` and the number of frames with a pose.
+/// `B` is written), cluster frame and rate. Returns `B`, the number of frames with a pose
+/// and the cluster size (m, [`MAX_CLUSTER_M`]) of up to [`SIZE_FRAMES`] of them.
 #[allow(clippy::too_many_arguments)]
 fn marker_frames(
     t: &Spill,
@@ -274,7 +296,7 @@ fn marker_frames(
     oi: usize,
     names: &[String],
     rep: &mut MarkerReport,
-) -> Result<(Spill, usize)> {
+) -> Result<(Spill, usize, Vec<f64>)> {
     // Forward: gap filling, then the forward filter pass (or the filled values as they
     // are), one spill per marker.
     let identity = Design::identity();
@@ -318,13 +340,22 @@ fn marker_frames(
     let mut rate = angvel::Reverse::default();
     let mut waiting: Option<Frame> = None;
     let mut with_pose = 0usize;
+    let mut sizes = Vec::new();
     let mut p = vec![None; nm];
     while let Some(tv) = tr.next_rec()? {
         for (k, b) in back.iter_mut().enumerate() {
             p[k] = b.next_value()?;
         }
         let q = match (p[0], p[1], p[2]) {
-            (Some(o), Some(x), Some(y)) => cluster::quat(o, x, y),
+            (Some(o), Some(x), Some(y)) => {
+                if sizes.len() < SIZE_FRAMES {
+                    let d = |a: [f64; 3]| {
+                        ((a[0] - o[0]).powi(2) + (a[1] - o[1]).powi(2) + (a[2] - o[2]).powi(2)).sqrt()
+                    };
+                    sizes.push(d(x).max(d(y)));
+                }
+                cluster::quat(o, x, y)
+            }
             _ => None,
         };
         with_pose += q.is_some() as usize;
@@ -340,5 +371,5 @@ fn marker_frames(
         f.gyr = g;
         bw.push(&f.encode())?;
     }
-    Ok((bw.finish()?, with_pose))
+    Ok((bw.finish()?, with_pose, sizes))
 }

@@ -33,6 +33,9 @@ pub struct Options {
     /// An IMU interval longer than this many median intervals is a gap (a paused recording or
     /// a long loss); shorter steps (up to 5 lost BLE packets) are interpolated by the resampling.
     pub gap_factor: f64,
+    /// Largest accepted residual ratio of the angular velocities after alignment
+    /// ([`crate::pairing`]); infinite accepts any pairing.
+    pub max_residual: f64,
 }
 
 impl Default for Options {
@@ -51,6 +54,7 @@ impl Default for Options {
             min_peak: 0.5,
             max_second: 0.95,
             gap_factor: 6.5,
+            max_residual: crate::pairing::DEFAULT_MAX_RESIDUAL,
         }
     }
 }
@@ -78,6 +82,12 @@ pub(crate) fn check(o: &Options) -> Result<()> {
     }
     if !(o.max_second > 0.0 && o.max_second <= 1.0) {
         return Err(Error::usage(format!("--max-second must be in (0, 1], got {}", o.max_second)));
+    }
+    if !(o.max_residual > 0.0) {
+        return Err(Error::usage(format!(
+            "--max-residual must be > 0 (inf = no check), got {}",
+            o.max_residual
+        )));
     }
     let [a, b, c] = &o.cluster;
     if a == b || a == c || b == c {

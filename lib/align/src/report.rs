@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::{drift, gaps};
+use super::{drift, gaps, pairing};
 
 /// Frames left out of the output because the IMU does not cover them.
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]
@@ -53,6 +53,9 @@ pub struct Report {
     pub peak_correlation: f64,
     pub wide_search: drift::WideSearch,
     pub windows: Vec<drift::WindowFit>,
+    /// Whether the mocap is this IMU's trial: the angular velocities over the whole overlap
+    /// ([`crate::pairing`]).
+    pub pairing: pairing::Pairing,
     pub mocap_source: &'static str,
     pub mocap_rate_hz: f64,
     pub imu_rate_hz: f64,

@@ -21,6 +21,7 @@ use super::markers::vec3_text;
 use super::mocap::{self, Mocap};
 use super::ondisk::OnDisk;
 use super::options::{self, Options};
+use super::pairing;
 use super::pass2::{self, Frames};
 use super::report::{ClockGap, Report};
 
@@ -62,10 +63,13 @@ pub fn align_with<R: BufRead, W: Write>(
     let rule = GapRule::new(opts.gap_factor, imu_dt);
     let data = OnDisk { mocap: &mocap, g: &g, t_first, t_last, gap: rule };
     let fit = estimate_clock(opts, &data, &imu_name)?;
+    let pair = pairing::measure(&data, &mocap, mocap.lowpass.as_ref(), fit.mapping)
+        .and_then(|p| pairing::check(&p, opts.max_residual).map(|()| p))
+        .map_err(|e| e.in_input(imu_name.clone()))?;
     let (n_gaps, gap_list) = list_clock_gaps(&g, rule, fit.mapping)?;
     let imu = pass2::Imu { again: &again, name: &imu_name, g: &g, n, t_first, t_last, lines: &lines };
     let frames = pass2::write_frames(&imu, &mocap, fit.mapping, rule, out)?;
-    Ok(make_report(fit, mocap, imu_dt, n, rule, (n_gaps, gap_list), frames))
+    Ok(make_report(fit, pair, mocap, imu_dt, n, rule, (n_gaps, gap_list), frames))
 }
 
 /// IMU pass 1 output: `[t, gyr]` of every sample on disk, the count and span, the first
@@ -154,8 +158,10 @@ fn list_clock_gaps(g: &Spill, rule: GapRule, m: drift::Mapping) -> Result<(usize
     Ok((n_gaps, list))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn make_report(
     fit: drift::ClockFit,
+    pairing: pairing::Pairing,
     mocap: Mocap,
     imu_dt: f64,
     n_imu: usize,
@@ -173,6 +179,7 @@ fn make_report(
         peak_correlation: if peak.is_finite() { peak } else { fit.wide.peak_correlation },
         wide_search: fit.wide,
         windows: fit.windows,
+        pairing,
         mocap_source: mocap.source,
         mocap_rate_hz: 1.0 / mocap.h,
         imu_rate_hz: 1.0 / imu_dt,

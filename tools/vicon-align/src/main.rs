@@ -54,6 +54,11 @@ struct Args {
     /// up to 5 lost BLE packets, are interpolated).
     #[arg(long, default_value_t = 6.5, value_name = "F")]
     gap_factor: f64,
+    /// Refuse the mocap when, after alignment, the gyroscope and the cluster's angular
+    /// velocity disagree by more than this residual ratio with the best IMU-to-cluster
+    /// rotation (0 = identical, about 1.4 = unrelated; `inf` accepts any pairing).
+    #[arg(long, default_value_t = imutraj_align::pairing::DEFAULT_MAX_RESIDUAL, value_name = "F")]
+    max_residual: f64,
     /// IMU input stream [default: standard input].
     input: Option<PathBuf>,
 }
@@ -80,6 +85,7 @@ fn main() -> ExitCode {
             min_peak: a.min_peak,
             max_second: a.max_second,
             gap_factor: a.gap_factor,
+            max_residual: a.max_residual,
         };
         imutraj_align::run(a.input.as_deref(), &opts).map(drop)
     })
