@@ -15,7 +15,7 @@ MAIN_JOBS += chapter3
 CH3_SOURCE ?= real
 CH3_SEED ?= 1
 CH3_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
-# Extra flags for scripts/reconstruct.sh's front stage, e.g. CH3_PIPE='--zupt-flags --linear'.
+# Extra flags for scripts/reconstruct.sh's front stage, e.g. CH3_PIPE='--zupt-flags --plain'.
 CH3_PIPE ?=
 # Accelerometer bias of the calibration fit: the thesis's eq. 2.3 (`six-mean`, imu-calibrate's
 # default); `norm` is the measured alternative (results/chapter3/README.md).

@@ -28,16 +28,18 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "target", "release")
 
-# (name, calibration leaves the gyroscope's initial bias in, orient args, zupt args)
+# (name, calibration leaves the gyroscope's initial bias in, orient args, zupt args). The
+# names are orient's configurations; zupt runs the thesis's plain ZUPT (`--plain`, the default
+# before issue 18) except in the `--linear` rows, as when docs/zupt.md's tables were measured.
 CONFIGS = [
-    ("bias removed (default)", False, [], []),
-    ("--no-gyro-bias (thesis)", False, ["--no-gyro-bias"], []),
+    ("bias removed (default)", False, [], ["--plain"]),
+    ("--no-gyro-bias (thesis)", False, ["--no-gyro-bias"], ["--plain"]),
     ("bias removed, zupt --linear", False, [], ["--linear"]),
     ("--no-gyro-bias, zupt --linear", False, ["--no-gyro-bias"], ["--linear"]),
-    ("bias removed, --gravity model", False, ["--gravity", "model"], []),
-    ("bias removed, zupt detector (SHOE, no phase labels)", False, [], ["--zero-velocity", "detector"]),
-    ("gyro b(0) left in: bias removed (default)", True, [], []),
-    ("gyro b(0) left in: --no-gyro-bias (thesis)", True, ["--no-gyro-bias"], []),
+    ("bias removed, --gravity model", False, ["--gravity", "model"], ["--plain"]),
+    ("bias removed, zupt detector (SHOE, no phase labels)", False, [], ["--plain", "--zero-velocity", "detector"]),
+    ("gyro b(0) left in: bias removed (default)", True, [], ["--plain"]),
+    ("gyro b(0) left in: --no-gyro-bias (thesis)", True, ["--no-gyro-bias"], ["--plain"]),
 ]
 
 

@@ -42,7 +42,8 @@ pub enum ZvSource {
 pub struct Options {
     pub zv: ZvSource,
     pub detector: Params,
-    /// Remove the residual velocity linearly over each dynamic interval.
+    /// Remove the residual velocity linearly over each dynamic interval (default `true`;
+    /// `false` is the thesis's plain ZUPT, `zupt --plain`).
     pub linear: bool,
     /// A time step longer than this is a gap (as `gap: true`), s; `None`: the shared rule
     /// ([`imutraj_core::gap`]: more than 3 nominal steps).
@@ -71,7 +72,8 @@ impl Default for Options {
                 sigma_g: 0.01,
                 g: schema::G,
             },
-            linear: false,
+            // Issue 18: the linear de-drift is the default (docs/zupt.md).
+            linear: true,
             max_dt: None,
             max_task_samples: MAX_TASK_SAMPLES,
             allow_saturated: false,
@@ -133,6 +135,8 @@ pub struct TaskReport {
 pub struct Report {
     pub tool: &'static str,
     pub zero_velocity: &'static str,
+    /// `linear` (the default) or `plain` (`--plain`, the thesis's ZUPT).
+    pub zupt: &'static str,
     pub linear_drift_removal: bool,
     /// `--allow-saturated`: saturated samples were integrated like any other.
     pub allow_saturated: bool,

@@ -55,8 +55,9 @@ fn zupt_beats_ddi_on_every_axis_with_a_gravity_error() {
     // True g 9.80 but orient's `--gravity model` removes 9.81: a constant −0.01 m/s² on z
     // (mean removal would have hidden it). The horizontal axes have no error here.
     let input = oriented(9.80, true);
-    let (ddi, _) = run_zupt(&input, &Options::default()).unwrap();
-    let (lin, rep) = run_zupt(&input, &Options { linear: true, ..Options::default() }).unwrap();
+    let (ddi, _) = run_zupt(&input, &Options { linear: false, ..Options::default() }).unwrap();
+    let (lin, rep) = run_zupt(&input, &Options::default()).unwrap();
+    assert!(Options::default().linear, "issue 18: the linear de-drift is the default");
     let e_ddi = mae(&ddi, "pos_ddi");
     let e_zupt = mae(&ddi, "pos_zupt");
     let e_lin = mae(&lin, "pos_zupt");

@@ -242,6 +242,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         report: Report {
             tool: "zupt",
             zero_velocity: "phase",
+            zupt: if opt.linear { "linear" } else { "plain" },
             linear_drift_removal: opt.linear,
             allow_saturated: opt.allow_saturated,
             records: 0,

@@ -10,7 +10,7 @@ use imutraj_zupt::{Options, ZvSource};
 /// Integrate `acc_free` (from orient) over each task: `vel_ddi`, `pos_ddi` by direct
 /// double integration (cumulative trapezoid, like MATLAB cumtrapz) and `vel_zupt`,
 /// `pos_zupt` with zero-velocity updates (velocity integrated only inside dynamic phases,
-/// zero in static ones).
+/// zero in static ones, the residual at each phase's end removed linearly unless `--plain`).
 ///
 /// Zero velocity comes from `phase` (dynamos-segment: 0 = static) or, when the stream has
 /// no `phase`, from a Skog et al. 2010 detector on `acc` and `gyr`. A task with a gap is
@@ -24,8 +24,13 @@ struct Args {
     /// Where zero velocity comes from: `auto` uses `phase` when the stream has it.
     #[arg(long, value_enum, default_value_t = ZvSource::Auto)]
     zero_velocity: ZvSource,
-    /// Remove the residual velocity linearly over each dynamic interval.
+    /// The thesis's plain ZUPT: keep the residual velocity at each interval's end instead of
+    /// removing it linearly over the interval (the default removes it).
     #[arg(long)]
+    plain: bool,
+    /// Remove the residual velocity linearly over each dynamic interval: the default; kept
+    /// as a no-op for scripts that pass it.
+    #[arg(long, conflicts_with = "plain")]
     linear: bool,
     /// Zero-velocity detector (Skog et al. 2010).
     #[arg(long, value_enum, default_value_t = Detector::Shoe)]
@@ -74,7 +79,8 @@ fn main() -> ExitCode {
             sigma_g: a.sigma_g,
             g: a.g,
         },
-        linear: a.linear,
+        // `--linear` is the default (issue 18); only `--plain` turns it off.
+        linear: !a.plain,
         max_dt: a.max_dt,
         max_task_samples: a.max_task_samples,
         allow_saturated: a.allow_saturated,
