@@ -3,6 +3,7 @@
 
 pub mod detectors;
 pub mod integrate;
+pub mod rts;
 pub mod tool;
 pub mod velocity;
 
@@ -19,6 +20,26 @@ use imutraj_core::schema;
 use detectors::{Detector, Params};
 
 pub use tool::{process, run};
+
+/// Gravity of the defaults, m/s².
+pub(crate) const G: f64 = schema::G;
+
+/// `--method rts`: smoothed velocity, m/s, task frame.
+pub const VEL_RTS: &str = "vel_rts";
+/// `--method rts`: smoothed position, m, task frame.
+pub const POS_RTS: &str = "pos_rts";
+
+/// What `zupt` adds beside direct integration and ZUPT.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Method {
+    /// ZUPT integration only (the four fields).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
+    Zupt,
+    /// Also the RTS smoother's `vel_rts`, `pos_rts` ([`rts`]).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
+    Rts,
+}
 
 /// Where the zero-velocity samples come from.
 ///
@@ -53,6 +74,9 @@ pub struct Options {
     /// Integrate through samples flagged `sat: true` (by default their task is skipped).
     pub allow_saturated: bool,
     pub report: Option<PathBuf>,
+    /// `rts`: also run the smoother ([`rts`]) and write `vel_rts`, `pos_rts`.
+    pub method: Method,
+    pub rts: rts::Params,
 }
 
 /// Default `--max-task-samples` (shared with orient).
@@ -78,6 +102,8 @@ impl Default for Options {
             max_task_samples: MAX_TASK_SAMPLES,
             allow_saturated: false,
             report: None,
+            method: Method::Zupt,
+            rts: rts::Params::default(),
         }
     }
 }
@@ -102,6 +128,7 @@ impl Options {
         if p.window == 0 {
             return Err(Error::usage("--window must be >= 1 sample"));
         }
+        self.rts.check().map_err(Error::usage)?;
         Ok(())
     }
 }
@@ -129,6 +156,24 @@ pub struct TaskReport {
     pub saturated_samples: usize,
     /// Why the task was not integrated (its fields are null), or null.
     pub skipped: Option<String>,
+    /// `--method rts` only: the smoother's estimates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rts: Option<RtsReport>,
+}
+
+/// The smoother's per-task estimates (`--method rts`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RtsReport {
+    /// Smoothed accelerometer bias at the first sample, m/s², sensor frame.
+    pub acc_bias: [f64; 3],
+    /// Smoothed gyroscope bias at the first sample, rad/s, sensor frame.
+    pub gyr_bias: [f64; 3],
+    /// Gravity used, m/s².
+    pub g: f64,
+    /// Samples with observations (static samples, and the last in phase mode).
+    pub updates: usize,
+    /// Position at the task's last sample, m, task frame.
+    pub pos_rts_end: [f64; 3],
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -138,6 +183,8 @@ pub struct Report {
     /// `linear` (the default) or `plain` (`--plain`, the thesis's ZUPT).
     pub zupt: &'static str,
     pub linear_drift_removal: bool,
+    /// `zupt` or `rts`.
+    pub method: &'static str,
     /// `--allow-saturated`: saturated samples were integrated like any other.
     pub allow_saturated: bool,
     pub records: usize,

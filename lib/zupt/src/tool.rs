@@ -12,7 +12,7 @@ use imutraj_core::stream::{Reader, Record, Writer};
 use imutraj_core::taskgroup::{self, Tasks};
 
 use crate::detectors::{self, Detector};
-use crate::{Options, Report, TaskReport, ZvSource, integrate, velocity};
+use crate::{Method, Options, Report, RtsReport, TaskReport, ZvSource, integrate, rts, velocity};
 
 fn detector_name(k: Detector) -> &'static str {
     match k {
@@ -23,10 +23,12 @@ fn detector_name(k: Detector) -> &'static str {
     }
 }
 
-const FIELDS: [&str; 4] = [schema::VEL_DDI, schema::POS_DDI, schema::VEL_ZUPT, schema::POS_ZUPT];
+const FIELDS: [&str; 6] =
+    [schema::VEL_DDI, schema::POS_DDI, schema::VEL_ZUPT, schema::POS_ZUPT, crate::VEL_RTS, crate::POS_RTS];
 
-fn null_fields(rec: &mut Record) {
-    for f in FIELDS {
+/// The fields written as `null`: the four, and with `--method rts` the smoother's two.
+fn null_fields(rec: &mut Record, rts: bool) {
+    for f in &FIELDS[..if rts { 6 } else { 4 }] {
         rec.set_raw(f, "null");
     }
 }
@@ -43,6 +45,8 @@ struct Item {
 
 struct Task {
     label: Option<i64>,
+    /// `q` at the task's first sample (`--method rts`; null: `acc_free` is null too).
+    q0: Option<[f64; 4]>,
     items: Vec<Item>,
     /// First cause not to integrate (a gap or a saturated sample): line and why.
     refuse: Option<(usize, String)>,
@@ -66,6 +70,7 @@ impl Task {
     fn new(label: Option<i64>, capacity: usize) -> Task {
         Task {
             label,
+            q0: None,
             items: Vec::with_capacity(capacity),
             refuse: None,
             null_acc: None,
@@ -142,12 +147,26 @@ struct Run<'a, W: std::io::Write> {
     t: f64,
     /// The length of the last task, the capacity of the next one.
     last_len: usize,
+    /// `--method rts`.
+    rts: bool,
+    smoother: rts::Smoother,
 }
 
 impl<W: std::io::Write> Run<'_, W> {
     fn flush_task(&mut self, task: Task, spent: &mut Vec<Record>) -> Result<()> {
-        let Task { label, items, refuse, null_acc, saturated, samples, first_line, t_start, t_end, overflow } =
-            task;
+        let Task {
+            label,
+            q0,
+            items,
+            refuse,
+            null_acc,
+            saturated,
+            samples,
+            first_line,
+            t_start,
+            t_end,
+            overflow,
+        } = task;
         let task_overflow = overflow;
         if samples == 0 {
             return Ok(());
@@ -171,6 +190,7 @@ impl<W: std::io::Write> Run<'_, W> {
             pos_zupt_end: None,
             saturated_samples: saturated,
             skipped: None,
+            rts: None,
         };
         if let Some((line, why)) = refuse.or(null_acc) {
             let name = label.map_or("the stream (one task)".to_owned(), |k| format!("task {k}"));
@@ -179,7 +199,7 @@ impl<W: std::io::Write> Run<'_, W> {
             }
             rep.skipped = Some(why);
             for mut it in items {
-                null_fields(&mut it.rec);
+                null_fields(&mut it.rec, self.rts);
                 self.out.write(&it.rec)?;
                 spent.push(it.rec);
             }
@@ -207,11 +227,34 @@ impl<W: std::io::Write> Run<'_, W> {
         rep.open_intervals = z.open_intervals;
         rep.pos_ddi_end = pos_ddi.last().copied();
         rep.pos_zupt_end = pos_zupt.last().copied();
+        let smooth = if self.rts {
+            let acc: Vec<[f64; 3]> = items.iter().map(|i| i.acc).collect();
+            let gyr: Vec<[f64; 3]> = items.iter().map(|i| i.gyr).collect();
+            let [w, x, y, zq] = q0.unwrap_or([1.0, 0.0, 0.0, 0.0]);
+            let q0 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, zq));
+            let inp =
+                rts::Input { t: &t, acc: &acc, gyr: &gyr, zero: &zero, q0, end_at_rest: !self.use_detector };
+            let o = self.smoother.run(&self.opt.rts, &inp);
+            rep.rts = Some(RtsReport {
+                acc_bias: o.acc_bias,
+                gyr_bias: o.gyr_bias,
+                g: o.g,
+                updates: o.updates,
+                pos_rts_end: o.pos.last().copied().unwrap_or([0.0; 3]),
+            });
+            Some(o)
+        } else {
+            None
+        };
         for (i, mut it) in items.into_iter().enumerate() {
             it.rec.set_f64s_pos0(schema::VEL_DDI, &vel_ddi[i]);
             it.rec.set_f64s_pos0(schema::POS_DDI, &pos_ddi[i]);
             it.rec.set_f64s_pos0(schema::VEL_ZUPT, &z.vel[i]);
             it.rec.set_f64s_pos0(schema::POS_ZUPT, &pos_zupt[i]);
+            if let Some(o) = &smooth {
+                it.rec.set_f64s_pos0(crate::VEL_RTS, &o.vel[i]);
+                it.rec.set_f64s_pos0(crate::POS_RTS, &o.pos[i]);
+            }
             self.out.write(&it.rec)?;
             spent.push(it.rec);
         }
@@ -244,6 +287,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             zero_velocity: "phase",
             zupt: if opt.linear { "linear" } else { "plain" },
             linear_drift_removal: opt.linear,
+            method: if opt.method == Method::Rts { "rts" } else { "zupt" },
             allow_saturated: opt.allow_saturated,
             records: 0,
             records_outside_tasks: 0,
@@ -255,6 +299,8 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         clock: StepClock::new(opt.max_dt),
         t: 0.0,
         last_len: 0,
+        rts: opt.method == Method::Rts,
+        smoother: rts::Smoother::new(),
     };
     taskgroup::run(reader, &mut run)?;
     run.out.flush()?;
@@ -306,7 +352,7 @@ impl<W: std::io::Write> Tasks for Run<'_, W> {
         let acc_free = rec.vec3_opt(schema::ACC_FREE).map_err(at)?;
         let long = self.clock.next(t);
         let Some(task) = task else {
-            null_fields(&mut rec);
+            null_fields(&mut rec, self.rts);
             self.report.records_outside_tasks += 1;
             self.out.write(&rec)?;
             spent.push(rec);
@@ -326,19 +372,33 @@ impl<W: std::io::Write> Tasks for Run<'_, W> {
             let (at, why) = task.refuse.get_or_insert((line, why));
             (self.diag)(&format!("{}:{at}: {name} skipped: {why}", self.input));
             for mut it in task.items.drain(..) {
-                null_fields(&mut it.rec);
+                null_fields(&mut it.rec, self.rts);
                 self.out.write(&it.rec)?;
                 spent.push(it.rec);
             }
         }
         if task.overflow {
-            null_fields(&mut rec);
+            null_fields(&mut rec, self.rts);
             self.out.write(&rec)?;
             spent.push(rec);
             return Ok(());
         }
+        if self.rts && task.items.is_empty() {
+            if !rec.has(schema::Q) {
+                return Err(at("missing field `q` (--method rts needs orient's attitude)".into()));
+            }
+            task.q0 = rec.quat_opt(schema::Q).map_err(at)?;
+        }
         let (zero, acc, gyr) = if self.use_detector {
             (false, rec.vec3(schema::ACC).map_err(at)?, rec.vec3(schema::GYR).map_err(at)?)
+        } else if self.rts {
+            let phase = rec.i64_opt(schema::PHASE).map_err(at)?;
+            if let Some(p) = phase
+                && !(0..=4).contains(&p)
+            {
+                return Err(at(format!("field `phase` must be 0..4 or null, got {p}")));
+            }
+            (phase.unwrap_or(0) == 0, rec.vec3(schema::ACC).map_err(at)?, rec.vec3(schema::GYR).map_err(at)?)
         } else {
             let phase = rec.i64_opt(schema::PHASE).map_err(at)?;
             if let Some(p) = phase
