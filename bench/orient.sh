@@ -18,6 +18,9 @@ s=$(best_of 3 sh -c "$BIN/zupt $TMP/zupt_in_1M.ndjson > /dev/null")
 report "zupt" "$N" "$s" "$base"
 s=$(best_of 3 sh -c "$BIN/zupt --zero-velocity detector $TMP/zupt_in_1M.ndjson > /dev/null")
 report "zupt --zero-velocity detector" "$N" "$s" "$base"
+# The RTS smoother (issue 18: >= 200k samples/s) beside zupt in the same run.
+s=$(best_of 3 sh -c "$BIN/zupt --method rts $TMP/zupt_in_1M.ndjson > /dev/null")
+report "zupt --method rts" "$N" "$s" "$base"
 # CPU time (user + system) of one run each, less sensitive to other jobs on a shared machine.
 if [ -x /usr/bin/time ]; then
   cpu() { /usr/bin/time -f "%U %S" "$@" 2>&1 >/dev/null | tail -1 | awk '{ printf "%.3f\n", $1 + $2 }'; }
@@ -27,5 +30,7 @@ if [ -x /usr/bin/time ]; then
   c_zcat=$(cpu "$BIN/imutraj-stream" cat "$TMP/zupt_in_1M.ndjson")
   c_z=$(cpu "$BIN/zupt" "$TMP/zupt_in_1M.ndjson")
   report "zupt (CPU time)" "$N" "$c_z" "$c_zcat"
+  c_r=$(cpu "$BIN/zupt" --method rts "$TMP/zupt_in_1M.ndjson")
+  report "zupt --method rts (CPU time)" "$N" "$c_r" "$c_zcat"
   report "imutraj-stream cat (CPU)" "$N" "$c_cat" "$c_cat"
 fi

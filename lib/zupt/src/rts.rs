@@ -125,9 +125,12 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Params {
-            // 200 µg/√Hz and 7 mdps/√Hz (docs/imu-sim.md, bluebuddy white noise).
+            // 200 µg/√Hz (docs/imu-sim.md, bluebuddy white noise).
             acc_noise: 200e-6 * crate::G,
-            gyr_noise: 7e-3_f64.to_radians(),
+            // bluebuddy's 7 mdps/√Hz = 1.22e-4 rad/s/√Hz, raised to 4e-4 on the tuning split
+            // (docs/zupt.md): it also stands for the gyroscope's scale and axis errors, which
+            // the 15 states do not model.
+            gyr_noise: 4e-4,
             // 1.3e-4 m/s²/√s and 4e-4 dps/√s (bluebuddy bias random walks).
             acc_bias_walk: 1.3e-4,
             gyr_bias_walk: 4e-4_f64.to_radians(),
@@ -140,7 +143,8 @@ impl Default for Params {
             tilt_sigma: 0.01,
             heading_sigma: 0.0,
             vel_sigma: 1e-3,
-            zv_sigma: 0.01,
+            // Tuning split (docs/zupt.md): 5 mm/s, the hand at a labelled rest is not still.
+            zv_sigma: 0.005,
             gravity_sigma: Some(0.05),
             rate_sigma: Some(0.01),
             g: None,

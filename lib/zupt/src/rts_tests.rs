@@ -165,7 +165,7 @@ fn recovers_the_biases_and_beats_zupt_on_simulated_truth() {
         assert!((o.gyr_bias[i] - B_G[i]).abs() < 4e-4, "gyr bias {:?} vs {B_G:?}", o.gyr_bias);
     }
     // Accelerometer bias: only weakly separable from tilt through the four rest orientations
-    // (and the gravity norm is estimated too): its error (measured 5.4 mm/s²) is less than a
+    // (and the gravity norm is estimated too): its error (measured 5.5 mm/s²) is less than a
     // quarter of the bias.
     let ea = (v3(&o.acc_bias) - v3(&B_A)).norm();
     eprintln!("acc bias {:?} vs {B_A:?}: error {ea} m/s²; gyr bias {:?} vs {B_G:?}", o.acc_bias, o.gyr_bias);
@@ -174,7 +174,7 @@ fn recovers_the_biases_and_beats_zupt_on_simulated_truth() {
     let e_plain = mae(&zupt_baseline(&tr, &m, false), &tr.pos);
     let e_lin = mae(&zupt_baseline(&tr, &m, true), &tr.pos);
     eprintln!("pos MAE m: rts {e_rts:?}, zupt plain {e_plain:?}, zupt linear {e_lin:?}");
-    // The margins (measured: rts 0.46 / 1.0 / 0.37 mm, linear ZUPT 0.97 / 22 / 7.1 mm, plain
+    // The margins (measured: rts 0.48 / 0.29 / 0.44 mm, linear ZUPT 0.97 / 22 / 7.1 mm, plain
     // 9.9 / 109 / 13 mm): below 1/2 of the linear ZUPT on every axis, the sum over the axes
     // below 1/10 of the linear ZUPT's.
     for i in 0..3 {

@@ -73,7 +73,8 @@ struct Args {
     /// Accelerometer noise density, m/s²/√Hz [default: 200 µg/√Hz = 0.00196].
     #[arg(long, value_name = "M_S2_RTHZ")]
     rts_acc_noise: Option<f64>,
-    /// Gyroscope noise density, rad/s/√Hz [default: 7 mdps/√Hz = 1.22e-4].
+    /// Gyroscope noise density, rad/s/√Hz [default: 4e-4; the sensor's 7 mdps/√Hz = 1.22e-4
+    /// raised on the tuning split, docs/zupt.md].
     #[arg(long, value_name = "RAD_S_RTHZ")]
     rts_gyr_noise: Option<f64>,
     /// Accelerometer bias random walk, m/s²/√s [default: 1.3e-4].
@@ -91,7 +92,7 @@ struct Args {
     /// Initial tilt σ, rad [default: 0.01].
     #[arg(long, value_name = "RAD")]
     rts_tilt: Option<f64>,
-    /// Zero-velocity observation σ, m/s [default: 0.01].
+    /// Zero-velocity observation σ, m/s [default: 0.005].
     #[arg(long, value_name = "M_S")]
     rts_zv: Option<f64>,
     /// Gravity-direction observation σ in static samples, m/s² [default: 0.05].
