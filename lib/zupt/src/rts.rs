@@ -6,21 +6,29 @@
 //! biases and the tilt in the static samples, and the smoother lets every static sample
 //! correct the samples before it as well as after it.
 //!
+//! Over 600 lines because the forward filter and the backward pass share private buffers
+//! and F's blocks, and the `--rts-*` flags sit beside the parameters they set.
+//!
 //! **Model** (Solà 2017, "Quaternion kinematics for the error-state Kalman filter",
 //! arXiv:1711.02508, §5 error-state kinematics with the *global* angular error of §7; equation
 //! numbers not re-checked in this session, so sections are cited). The nominal state
 //! integrates the calibrated sensor-frame `acc` and `gyr` from orient's `q` at the task's first
-//! sample (S → T), open loop (never corrected during the forward pass, as in Simón Colomar,
-//! Nilsson & Händel 2012, "Smoothing for ZUPT-aided INSs", and gaitmap's `RtsKalman`):
+//! sample (S → T) with the nominal biases `b̂_a`, `b̂_g`:
 //!
 //! ```text
-//! q_k = q_{k−1} ⊗ Exp(Δt (ω_{k−1} + ω_k)/2)         u_k = R(q_k) a_k
-//! v_k = v_{k−1} + Δt ((u_{k−1} + u_k)/2 − g e_z)     p_k = p_{k−1} + Δt (v_{k−1} + v_k)/2
+//! q_k = q_{k−1} ⊗ Exp(Δt ((ω_{k−1} + ω_k)/2 − b̂_g))   u_k = R(q_k)(a_k − b̂_a)
+//! v_k = v_{k−1} + Δt ((u_{k−1} + u_k)/2 − g e_z)      p_k = p_{k−1} + Δt (v_{k−1} + v_k)/2
 //! ```
 //!
-//! (trapezoid, the integration `vel_ddi`/`vel_zupt` use). The error state
-//! `δx = [δp, δv, δθ, δb_a, δb_g]` (15) is *true − nominal*, with `R_true = Exp(δθ) R̂`
-//! (global frame) and `b_true = b̂ + δb` (b̂ = 0, open loop). Linearising
+//! (trapezoid, the integration `vel_ddi`/`vel_zupt` use). Closed loop (the default): after
+//! the updates of a static sample the estimate is injected into the nominal state and the
+//! error reset (Solà §6.2–6.3), so the linearisation follows the corrected attitude. Open loop
+//! (never corrected during the forward pass, as in Simón Colomar, Nilsson & Händel 2012,
+//! "Smoothing for ZUPT-aided INSs", and gaitmap's `RtsKalman`) is kept for the peer test: on
+//! 20 s chapter-3 tasks with a 0.8 °/s residual gyroscope bias its nominal tilt reached 16°
+//! and the linearisation failed. The error state `δx = [δp, δv, δθ, δb_a, δb_g]` (15) is
+//! *true − nominal*, with `R_true = Exp(δθ) R̂` (global frame) and `b_true = b̂ + δb`.
+//! Linearising
 //! `R_true (a − b_a)` = `R̂a + [δθ]× R̂a − R̂ δb_a` gives (Solà §5.3.3 with §7):
 //!
 //! ```text
@@ -44,7 +52,8 @@
 //!   `H = [0 0 R̂ᵀ[g e_z]× I 0]`;
 //! - zero angular rate: `ω = b_g + n`, `H = [0 0 0 0 I]`.
 //!
-//! The forward filter stores the updated covariances `P_{k|k}`, the updated error states and,
+//! The forward filter stores the updated covariances `P_{k|k}`, the error states (in closed
+//! loop the injected corrections), F's blocks and,
 //! per scalar update, its gain, row and weighted innovation. **Smoothing** is the RTS smoother
 //! (Rauch, Tung & Striebel 1965, AIAA J. 3(8)) in Bierman's modified Bryson–Frazier form
 //! (Bierman 1977, "Factorization methods for discrete sequential estimation", ch. X), which gives
@@ -56,7 +65,8 @@
 //! λ̂_{k−1} = F_kᵀ λ
 //! ```
 //!
-//! (`tests.rs` checks it against the textbook RTS recursion with the explicit inverse). The
+//! (`rts_tests.rs` checks it against the textbook RTS recursion with the explicit inverse).
+//! In closed loop `x_{k|k}` is 0 (relative to the injected nominal) and `λ` is unchanged. The
 //! outputs are `v̂ + δv_{k|N}` and the smoothed position *state* `p̂ + δp_{k|N}`, and the
 //! smoothed orientation `Exp(δθ_{k|N}) R̂` (the sign follows from the error definition above;
 //! gaitmap 2.6 applies `Exp(+δθ)` to an error defined the other way round, see docs/zupt.md).
@@ -187,6 +197,75 @@ impl Params {
             }
         }
         Ok(())
+    }
+}
+
+/// The `--rts-*` flags of `zupt` (flattened into its arguments); each flag given replaces
+/// its default in [`Params`].
+#[cfg(feature = "clap")]
+#[derive(Debug, Clone, clap::Args)]
+pub struct Flags {
+    /// Accelerometer noise density, m/s²/√Hz [default: 200 µg/√Hz = 0.00196].
+    #[arg(long, value_name = "M_S2_RTHZ")]
+    pub rts_acc_noise: Option<f64>,
+    /// Gyroscope noise density, rad/s/√Hz [default: 4e-4; the sensor's 7 mdps/√Hz = 1.22e-4
+    /// raised on the tuning split, docs/zupt.md].
+    #[arg(long, value_name = "RAD_S_RTHZ")]
+    pub rts_gyr_noise: Option<f64>,
+    /// Accelerometer bias random walk, m/s²/√s [default: 1.3e-4].
+    #[arg(long, value_name = "M_S2_RTS")]
+    pub rts_acc_bias_walk: Option<f64>,
+    /// Gyroscope bias random walk, rad/s/√s [default: 4e-4 dps/√s = 7.0e-6].
+    #[arg(long, value_name = "RAD_S_RTS")]
+    pub rts_gyr_bias_walk: Option<f64>,
+    /// Initial accelerometer bias σ, m/s² [default: 3 mg = 0.0294].
+    #[arg(long, value_name = "M_S2")]
+    pub rts_acc_bias: Option<f64>,
+    /// Initial gyroscope bias σ, rad/s [default: 0.3 dps = 0.00524].
+    #[arg(long, value_name = "RAD_S")]
+    pub rts_gyr_bias: Option<f64>,
+    /// Initial tilt σ, rad [default: 0.01].
+    #[arg(long, value_name = "RAD")]
+    pub rts_tilt: Option<f64>,
+    /// Zero-velocity observation σ, m/s [default: 0.005].
+    #[arg(long, value_name = "M_S")]
+    pub rts_zv: Option<f64>,
+    /// Gravity-direction observation σ in static samples, m/s² [default: 0.05].
+    #[arg(long, value_name = "M_S2")]
+    pub rts_gravity: Option<f64>,
+    /// Zero-angular-rate observation σ in static samples, rad/s [default: 0.01].
+    #[arg(long, value_name = "RAD_S")]
+    pub rts_rate: Option<f64>,
+    /// Do not observe the gravity direction.
+    #[arg(long)]
+    pub rts_no_gravity: bool,
+    /// Do not observe zero angular rate.
+    #[arg(long)]
+    pub rts_no_rate: bool,
+    /// Gravity, m/s² [default: the mean ‖acc‖ over the task's static samples].
+    #[arg(long, value_name = "M_S2")]
+    pub rts_g: Option<f64>,
+}
+
+#[cfg(feature = "clap")]
+impl Flags {
+    /// The smoother's parameters: each flag given replaces its default.
+    pub fn params(&self) -> Params {
+        let d = Params::default();
+        Params {
+            acc_noise: self.rts_acc_noise.unwrap_or(d.acc_noise),
+            gyr_noise: self.rts_gyr_noise.unwrap_or(d.gyr_noise),
+            acc_bias_walk: self.rts_acc_bias_walk.unwrap_or(d.acc_bias_walk),
+            gyr_bias_walk: self.rts_gyr_bias_walk.unwrap_or(d.gyr_bias_walk),
+            acc_bias_sigma: self.rts_acc_bias.unwrap_or(d.acc_bias_sigma),
+            gyr_bias_sigma: self.rts_gyr_bias.unwrap_or(d.gyr_bias_sigma),
+            tilt_sigma: self.rts_tilt.unwrap_or(d.tilt_sigma),
+            zv_sigma: self.rts_zv.unwrap_or(d.zv_sigma),
+            gravity_sigma: if self.rts_no_gravity { None } else { self.rts_gravity.or(d.gravity_sigma) },
+            rate_sigma: if self.rts_no_rate { None } else { self.rts_rate.or(d.rate_sigma) },
+            g: self.rts_g.or(d.g),
+            ..d
+        }
     }
 }
 
@@ -342,7 +421,14 @@ impl Smoother {
     /// One scalar update: `y` the innovation of the nominal state (measurement minus its
     /// prediction from the nominal), `h` the row, `r2` the noise variance (Solà §6.1).
     fn update(&mut self, x: &mut Vec15, pm: &mut Mat15, h: Vec15, y: f64, r2: f64) {
-        let ph = *pm * h;
+        // P hᵀ from h's non-zero entries only (one for a zero-velocity or rate row, four for
+        // a gravity row).
+        let mut ph = Vec15::zeros();
+        for (j, &hj) in h.iter().enumerate() {
+            if hj != 0.0 {
+                ph.axpy(hj, &pm.column(j), 1.0);
+            }
+        }
         let s = h.dot(&ph) + r2;
         if !(s > 0.0 && s.is_finite()) {
             return;

@@ -70,70 +70,13 @@ struct Args {
     /// task. The `--rts-*` flags set its noise (defaults: the bluebuddy sensor, docs/zupt.md).
     #[arg(long, value_enum, default_value_t = Method::Zupt)]
     method: Method,
-    /// Accelerometer noise density, m/s²/√Hz [default: 200 µg/√Hz = 0.00196].
-    #[arg(long, value_name = "M_S2_RTHZ")]
-    rts_acc_noise: Option<f64>,
-    /// Gyroscope noise density, rad/s/√Hz [default: 4e-4; the sensor's 7 mdps/√Hz = 1.22e-4
-    /// raised on the tuning split, docs/zupt.md].
-    #[arg(long, value_name = "RAD_S_RTHZ")]
-    rts_gyr_noise: Option<f64>,
-    /// Accelerometer bias random walk, m/s²/√s [default: 1.3e-4].
-    #[arg(long, value_name = "M_S2_RTS")]
-    rts_acc_bias_walk: Option<f64>,
-    /// Gyroscope bias random walk, rad/s/√s [default: 4e-4 dps/√s = 7.0e-6].
-    #[arg(long, value_name = "RAD_S_RTS")]
-    rts_gyr_bias_walk: Option<f64>,
-    /// Initial accelerometer bias σ, m/s² [default: 3 mg = 0.0294].
-    #[arg(long, value_name = "M_S2")]
-    rts_acc_bias: Option<f64>,
-    /// Initial gyroscope bias σ, rad/s [default: 0.3 dps = 0.00524].
-    #[arg(long, value_name = "RAD_S")]
-    rts_gyr_bias: Option<f64>,
-    /// Initial tilt σ, rad [default: 0.01].
-    #[arg(long, value_name = "RAD")]
-    rts_tilt: Option<f64>,
-    /// Zero-velocity observation σ, m/s [default: 0.005].
-    #[arg(long, value_name = "M_S")]
-    rts_zv: Option<f64>,
-    /// Gravity-direction observation σ in static samples, m/s² [default: 0.05].
-    #[arg(long, value_name = "M_S2")]
-    rts_gravity: Option<f64>,
-    /// Zero-angular-rate observation σ in static samples, rad/s [default: 0.01].
-    #[arg(long, value_name = "RAD_S")]
-    rts_rate: Option<f64>,
-    /// Do not observe the gravity direction.
-    #[arg(long)]
-    rts_no_gravity: bool,
-    /// Do not observe zero angular rate.
-    #[arg(long)]
-    rts_no_rate: bool,
-    /// Gravity, m/s² [default: the mean ‖acc‖ over the task's static samples].
-    #[arg(long, value_name = "M_S2")]
-    rts_g: Option<f64>,
-}
-
-/// The smoother's parameters: each flag given replaces its default.
-fn rts_params(a: &Args) -> rts::Params {
-    let d = rts::Params::default();
-    rts::Params {
-        acc_noise: a.rts_acc_noise.unwrap_or(d.acc_noise),
-        gyr_noise: a.rts_gyr_noise.unwrap_or(d.gyr_noise),
-        acc_bias_walk: a.rts_acc_bias_walk.unwrap_or(d.acc_bias_walk),
-        gyr_bias_walk: a.rts_gyr_bias_walk.unwrap_or(d.gyr_bias_walk),
-        acc_bias_sigma: a.rts_acc_bias.unwrap_or(d.acc_bias_sigma),
-        gyr_bias_sigma: a.rts_gyr_bias.unwrap_or(d.gyr_bias_sigma),
-        tilt_sigma: a.rts_tilt.unwrap_or(d.tilt_sigma),
-        zv_sigma: a.rts_zv.unwrap_or(d.zv_sigma),
-        gravity_sigma: if a.rts_no_gravity { None } else { a.rts_gravity.or(d.gravity_sigma) },
-        rate_sigma: if a.rts_no_rate { None } else { a.rts_rate.or(d.rate_sigma) },
-        g: a.rts_g.or(d.g),
-        ..d
-    }
+    #[command(flatten)]
+    rts: rts::Flags,
 }
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    let rts = rts_params(&a);
+    let rts = a.rts.params();
     let opt = Options {
         zv: a.zero_velocity,
         detector: Params {
