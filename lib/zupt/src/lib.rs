@@ -170,7 +170,8 @@ pub struct RtsReport {
     pub gyr_bias: [f64; 3],
     /// Gravity used, m/s².
     pub g: f64,
-    /// Samples with observations (static samples, and the last in phase mode).
+    /// Samples with observations (static samples, and the last in phase mode); 0: the
+    /// task's `vel_rts`, `pos_rts` are null.
     pub updates: usize,
     /// Position at the task's last sample, m, task frame.
     pub pos_rts_end: [f64; 3],

@@ -252,8 +252,15 @@ impl<W: std::io::Write> Run<'_, W> {
             it.rec.set_f64s_pos0(schema::VEL_ZUPT, &z.vel[i]);
             it.rec.set_f64s_pos0(schema::POS_ZUPT, &pos_zupt[i]);
             if let Some(o) = &smooth {
-                it.rec.set_f64s_pos0(crate::VEL_RTS, &o.vel[i]);
-                it.rec.set_f64s_pos0(crate::POS_RTS, &o.pos[i]);
+                // A task without one zero-velocity sample has nothing to observe: its
+                // smoothed fields would be free inertial navigation (metres of drift), so null.
+                if o.updates > 0 {
+                    it.rec.set_f64s_pos0(crate::VEL_RTS, &o.vel[i]);
+                    it.rec.set_f64s_pos0(crate::POS_RTS, &o.pos[i]);
+                } else {
+                    it.rec.set_raw(crate::VEL_RTS, "null");
+                    it.rec.set_raw(crate::POS_RTS, "null");
+                }
             }
             self.out.write(&it.rec)?;
             spent.push(it.rec);
