@@ -5,12 +5,12 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use imutraj_zupt::detectors::{Detector, Params};
-use imutraj_zupt::{Options, ZvSource};
+use imutraj_zupt::{Method, Options, ZvSource, rts};
 
 /// Integrate `acc_free` (from orient) over each task: `vel_ddi`, `pos_ddi` by direct
 /// double integration (cumulative trapezoid, like MATLAB cumtrapz) and `vel_zupt`,
 /// `pos_zupt` with zero-velocity updates (velocity integrated only inside dynamic phases,
-/// zero in static ones).
+/// zero in static ones, the residual at each phase's end removed linearly unless `--plain`).
 ///
 /// Zero velocity comes from `phase` (dynamos-segment: 0 = static) or, when the stream has
 /// no `phase`, from a Skog et al. 2010 detector on `acc` and `gyr`. A task with a gap is
@@ -24,8 +24,13 @@ struct Args {
     /// Where zero velocity comes from: `auto` uses `phase` when the stream has it.
     #[arg(long, value_enum, default_value_t = ZvSource::Auto)]
     zero_velocity: ZvSource,
-    /// Remove the residual velocity linearly over each dynamic interval.
+    /// The thesis's plain ZUPT: keep the residual velocity at each interval's end instead of
+    /// removing it linearly over the interval (the default removes it).
     #[arg(long)]
+    plain: bool,
+    /// Remove the residual velocity linearly over each dynamic interval: the default; kept
+    /// as a no-op for scripts that pass it.
+    #[arg(long, conflicts_with = "plain")]
     linear: bool,
     /// Zero-velocity detector (Skog et al. 2010).
     #[arg(long, value_enum, default_value_t = Detector::Shoe)]
@@ -60,10 +65,18 @@ struct Args {
     /// Write a JSON report (per-task residual velocity, skipped tasks) to this file.
     #[arg(long)]
     report: Option<PathBuf>,
+    /// `rts` also writes `vel_rts`, `pos_rts`: a zero-velocity-aided error-state Kalman
+    /// filter on `acc`, `gyr` from orient's `q`, smoothed (Rauch–Tung–Striebel) over each
+    /// task. The `--rts-*` flags set its noise (defaults: the bluebuddy sensor, docs/zupt.md).
+    #[arg(long, value_enum, default_value_t = Method::Zupt)]
+    method: Method,
+    #[command(flatten)]
+    rts: rts::Flags,
 }
 
 fn main() -> ExitCode {
     let a = Args::parse();
+    let rts = a.rts.params();
     let opt = Options {
         zv: a.zero_velocity,
         detector: Params {
@@ -74,11 +87,14 @@ fn main() -> ExitCode {
             sigma_g: a.sigma_g,
             g: a.g,
         },
-        linear: a.linear,
+        // `--linear` is the default (issue 18); only `--plain` turns it off.
+        linear: !a.plain,
         max_dt: a.max_dt,
         max_task_samples: a.max_task_samples,
         allow_saturated: a.allow_saturated,
         report: a.report,
+        method: a.method,
+        rts,
     };
     let mut warn = |w: &str| eprintln!("zupt: {w}");
     imutraj_core::cli::run("zupt", || imutraj_zupt::tool::run(a.input.as_deref(), &opt, &mut warn).map(drop))
