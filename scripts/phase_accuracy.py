@@ -25,7 +25,7 @@ Three sub-commands:
       (or DIR/sim/meta.json).
 
 Truth: `meta.json` `tasks[].phases` ([onset, offset] s, mocap clock; vicon-align puts the
-stream on the mocap clock). `alignment_wave` ([start, end] or {start, end}), when present,
+stream on the mocap clock). `alignment_wave` ([start, end], {start, end} or {span: [start, end], ...}), when present,
 is taken on the same clock. Matching follows imutraj_sim::segment_validate: detected phase
 j of task k against true phase j of task k, onset error = detected onset - true onset,
 offset error likewise (a positive onset error is late); a detected phase is *correct* when
@@ -45,6 +45,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "..", "shared", "data", "ue_adl")
 if not os.path.isdir(DATA):
     DATA = "/work/shared/data/ue_adl"
+
+
+WAVE_MARGIN_S = 0.25
 
 
 def default_bin():
@@ -112,6 +115,8 @@ def read_meta(d):
 
 def span(v):
     if isinstance(v, dict):
+        if "span" in v:  # imu-sim session / r2g: {"span": [start, end], "freq_hz", ...}
+            return span(v["span"])
         return (v.get("start"), v.get("end"))
     if isinstance(v, list) and len(v) == 2:
         return tuple(v)
@@ -137,7 +142,9 @@ def score_one(d, report):
         mid = 0.5 * (m["onset_s"] + m["offset_s"])
         if any(a <= mid <= b for t in true for (a, b) in t):
             continue
-        if wave and wave[0] is not None and wave[0] <= mid <= wave[1]:
+        # The wave's first and last half-cycles, smeared by the 1.5 Hz filter of Ω, have their
+        # midpoints just outside its span: a margin of WAVE_MARGIN_S.
+        if wave and wave[0] is not None and wave[0] - WAVE_MARGIN_S <= mid <= wave[1] + WAVE_MARGIN_S:
             res["in_wave"] += 1
         elif any(t[j][1] < mid < t[j + 1][0] for t in true for j in range(len(t) - 1)):
             res["in_hold"] += 1
