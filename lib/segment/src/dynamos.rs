@@ -90,6 +90,20 @@ pub fn omega(gyr: &[[f64; 3]], lp: &Lowpass) -> Result<Vec<f64>> {
     Ok(s)
 }
 
+/// The three axes of `gyr` low-passed by `lp` (forward and backward, as [`omega`]), x y z of
+/// each sample in turn (3 per sample): what `--rest-bias` reads.
+pub fn axes(gyr: &[[f64; 3]], lp: &Lowpass) -> Result<Vec<f64>> {
+    let mut s = vec![0.0; 3 * gyr.len()];
+    for k in 0..3 {
+        let col: Vec<f64> = gyr.iter().map(|v| v[k]).collect();
+        let y = lp.filtfilt(&col)?;
+        for (i, v) in y.into_iter().enumerate() {
+            s[3 * i + k] = v;
+        }
+    }
+    Ok(s)
+}
+
 /// Runs of samples with `x > th` (strictly above), as inclusive index intervals
 /// (`intervals` of the reference code). One pass over `x`.
 pub fn runs_above<S: Series + ?Sized>(x: &S, th: f64) -> Result<Vec<Interval>> {

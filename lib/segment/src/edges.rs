@@ -38,11 +38,34 @@ pub struct Edges {
     pub factor: f64,
     /// Low-pass cut-off of Ω_e, Hz.
     pub cutoff_hz: f64,
+    /// Measure Ω_e from the gyroscope less its residual bias at the neighbouring rests
+    /// ([`RestBias`], `--rest-bias`); `None`: Ω_e = ‖ω_f‖ (and not in the report, so that
+    /// the reports of `--rest-edges` alone are unchanged).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bias: Option<RestBias>,
 }
 
 impl Default for Edges {
     fn default() -> Self {
-        Edges { factor: 3.0, cutoff_hz: 5.0 }
+        Edges { factor: 3.0, cutoff_hz: 5.0, bias: None }
+    }
+}
+
+/// Where the residual gyroscope bias of a rest is measured (`--rest-bias`): the per-axis
+/// median of ω_f over a window of the rest beside each edge, `guard_s` away from the detected
+/// movement (whose start the detection found late by up to ≈ 0.3 s) and from the movement on
+/// the other side of the rest, at most `window_s` long.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RestBias {
+    /// Distance of the window from the detected movements, s.
+    pub guard_s: f64,
+    /// Longest window, s.
+    pub window_s: f64,
+}
+
+impl Default for RestBias {
+    fn default() -> Self {
+        RestBias { guard_s: 0.5, window_s: 1.5 }
     }
 }
 
@@ -111,6 +134,214 @@ pub fn rest_floor<O: Series + ?Sized, E: Series + ?Sized>(
         }
     }
     Ok(None)
+}
+
+/// A 1 %-wide logarithmic histogram of positive values (the rest floor's; bounded memory).
+struct LogHist {
+    bins: Vec<u64>,
+    count: u64,
+}
+
+impl LogHist {
+    fn new() -> LogHist {
+        LogHist { bins: vec![0u64; FLOOR_BINS], count: 0 }
+    }
+    fn push(&mut self, v: f64) {
+        let b = if v.is_finite() && v > FLOOR_LO {
+            (((v / FLOOR_LO).ln() / FLOOR_RATIO.ln()) as usize).min(FLOOR_BINS - 1)
+        } else {
+            0
+        };
+        self.bins[b] += 1;
+        self.count += 1;
+    }
+    /// The geometric centre of the bin of the ⌈count/2⌉-th smallest value; `None` when empty.
+    fn median(&self) -> Option<f64> {
+        let want = self.count.div_ceil(2);
+        let mut acc = 0u64;
+        for (b, &c) in self.bins.iter().enumerate() {
+            acc += c;
+            if self.count > 0 && acc >= want {
+                return Some(FLOOR_LO * FLOOR_RATIO.powf(b as f64 + 0.5));
+            }
+        }
+        None
+    }
+}
+
+/// The fewest samples of a window of [`widen_debiased`].
+pub const MIN_WINDOW: usize = 5;
+
+/// The rest edges on the gyroscope less its residual bias (`--rest-bias`).
+///
+/// Why: a gyroscope calibrated before the session keeps a residual bias b (its turn-on bias
+/// differs from the calibration session's: ≈ 0.02 rad/s on the `bluebuddy` sensor, 40 times
+/// its noise), so at rest ‖ω_f‖ = ‖b‖ and the floor of [`rest_floor`] is the bias, not the
+/// noise. A movement starting at ω ≪ ‖b‖ then changes ‖b + ω‖ by b̂·ω only (nothing when
+/// ω ⟂ b, less when it is against b), and K · f is crossed 0.1–0.15 s after the true onset.
+/// Measuring the deviation from the rest itself, d(i) = ‖ω_f(i) − b‖, with b the
+/// per-axis median of ω_f over the rest beside the edge ([`RestBias`]), takes the floor down
+/// to the noise (≈ 5·10⁻⁴ rad/s at 6 Hz there) and the crossing to within tens of ms.
+///
+/// `axes` holds ω_f at the edge cut-off, x y z of each sample in turn (3 per sample);
+/// `runs` the detected movements inside `lo..hi` (sorted, disjoint). The bias of each rest
+/// is measured twice, in a window beside the movement after it (for its onset) and beside
+/// the movement before it (for its offset); a gap too short for a window of [`MIN_WINDOW`]
+/// samples outside the guards is not measured (it is no rest: often the dip inside one
+/// movement, and its "bias" would be the movement's velocity); an edge without a measure
+/// uses the other edge's bias, and a movement with neither keeps its detected edges. The floor f is the
+/// median of d over all the windows; the level max(K f, 1e-4 max Ω). Each run is widened
+/// while d > level, and a run in which d never exceeds the level is dropped (at the edge
+/// cut-off nothing moves there: the pre- and post-ringing of the 1.5 Hz filter of Ω around a
+/// fast movement, which crosses a low threshold for a few samples). Returns the movements
+/// and the floor (`None` without any window).
+#[allow(clippy::too_many_arguments)]
+pub fn widen_debiased<A: Series + ?Sized>(
+    runs: &[Interval],
+    axes: &A,
+    fs_hz: f64,
+    lo: usize,
+    hi: usize,
+    factor: f64,
+    omega_max: f64,
+    bias: RestBias,
+) -> Result<(Vec<Interval>, Option<f64>)> {
+    let n = axes.len() / 3;
+    if n == 0 || runs.is_empty() {
+        return Ok((vec![], None));
+    }
+    let hi = hi.min(n);
+    let guard = (bias.guard_s * fs_hz).round().max(0.0) as usize;
+    let width = ((bias.window_s * fs_hz).round() as usize).max(1);
+    let get =
+        |i: usize| -> Result<[f64; 3]> { Ok([axes.get(3 * i)?, axes.get(3 * i + 1)?, axes.get(3 * i + 2)?]) };
+    // The window [a, b) of the rest (gap_lo, gap_hi) (exclusive bounds: the samples of the
+    // movements on either side) on the side `near_end` (true: beside gap_hi).
+    let window = |gap_lo: Option<usize>, gap_hi: Option<usize>, near_end: bool| -> (usize, usize) {
+        let a0 = gap_lo.map_or(lo, |x| x + 1);
+        let b0 = gap_hi.unwrap_or(hi);
+        if b0 <= a0 {
+            return (a0, a0);
+        }
+        let (a, b) = (a0 + guard, b0.saturating_sub(guard));
+        if b < a + MIN_WINDOW {
+            // Too short to be a rest (often the dip inside one movement): no measure.
+            return (a0, a0);
+        }
+        if near_end { (a.max(b - width), b) } else { (a, b.min(a + width)) }
+    };
+    let mut hist = LogHist::new();
+    // Per-axis median of the window, and its deviations into the floor's histogram.
+    let mut measure = |(a, b): (usize, usize)| -> Result<Option<[f64; 3]>> {
+        if b <= a {
+            return Ok(None);
+        }
+        let mut v: Vec<[f64; 3]> = Vec::with_capacity(b - a);
+        for i in a..b {
+            v.push(get(i)?);
+        }
+        let mut m = [0.0; 3];
+        for (k, mk) in m.iter_mut().enumerate() {
+            let mut c: Vec<f64> = v.iter().map(|x| x[k]).collect();
+            *mk = median_of(&mut c);
+        }
+        for x in &v {
+            hist.push(dev(x, &m));
+        }
+        Ok(Some(m))
+    };
+    let mut sides = Vec::with_capacity(runs.len());
+    for (k, r) in runs.iter().enumerate() {
+        let prev = k.checked_sub(1).map(|j| runs[j].off);
+        let next = runs.get(k + 1).map(|x| x.on);
+        let before = measure(window(prev, Some(r.on), true))?;
+        let after = measure(window(Some(r.off), next, false))?;
+        sides.push((before, after));
+    }
+    let Some(floor) = hist.median() else {
+        return Ok((runs.to_vec(), None));
+    };
+    let lv = level(factor, floor, omega_max);
+    // A window in a slow part of a movement (below the threshold for over 2 guards) measures
+    // the movement, not the bias, and a walk against it never stops: the recording's bias
+    // b_g, the per-axis median of the windows' (a majority are rests), replaces a window
+    // further than the level from it.
+    let mut all: Vec<[f64; 3]> = sides.iter().flat_map(|&(b, a)| [b, a]).flatten().collect();
+    let global = {
+        let mut g = [0.0; 3];
+        for (k, gk) in g.iter_mut().enumerate() {
+            let mut c: Vec<f64> = all.iter().map(|x| x[k]).collect();
+            *gk = median_of(&mut c);
+        }
+        g
+    };
+    all.clear();
+    let check = |m: Option<[f64; 3]>| m.map(|m| if dev(&m, &global) > lv { global } else { m });
+    let sides: Vec<_> = sides
+        .into_iter()
+        .map(|(b, a)| {
+            let (b, a) = (check(b), check(a));
+            (b.or(a), a.or(b))
+        })
+        .collect();
+    let mut out: Vec<Interval> = Vec::with_capacity(runs.len());
+    for (k, (m, &(before, after))) in runs.iter().zip(&sides).enumerate() {
+        let (Some(bb), Some(ba)) = (before, after) else {
+            // No rest on either side: kept as detected, joined like any other.
+            join(&mut out, *m);
+            continue;
+        };
+        let (mut on, mut off) = (m.on.min(n - 1), m.off.min(n - 1));
+        // Dropped when nothing moves at the edge cut-off inside the detected run.
+        let mut moves = false;
+        for i in on..=off {
+            let x = get(i)?;
+            if dev(&x, &bb) > lv && dev(&x, &ba) > lv {
+                moves = true;
+                break;
+            }
+        }
+        if !moves {
+            continue;
+        }
+        let floor_i = out.last().map_or(0, |p| p.off);
+        while on > floor_i && dev(&get(on - 1)?, &bb) > lv {
+            on -= 1;
+        }
+        // Never past the next detected movement (reaching it joins the two).
+        let next_on = runs.get(k + 1).map_or(n, |x| x.on.min(n));
+        while off + 1 < next_on && dev(&get(off + 1)?, &ba) > lv {
+            off += 1;
+        }
+        join(&mut out, Interval::new(on, off));
+    }
+    Ok((out, Some(floor)))
+}
+
+/// Append `m` to `out` (sorted by onset), joined with the last movement when they touch or
+/// overlap.
+fn join(out: &mut Vec<Interval>, m: Interval) {
+    match out.last_mut() {
+        Some(p) if m.on <= p.off + 1 => p.off = p.off.max(m.off),
+        _ => out.push(m),
+    }
+}
+
+/// The median of `c` (mean of the two middle values for an even count; 0 when empty).
+fn median_of(c: &mut [f64]) -> f64 {
+    c.sort_by(f64::total_cmp);
+    let h = c.len() / 2;
+    match c.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => c[h],
+        _ => 0.5 * (c[h - 1] + c[h]),
+    }
+}
+
+/// ‖x − b‖ (rad/s).
+fn dev(x: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let (p, q, r) = (x[0] - b[0], x[1] - b[1], x[2] - b[2]);
+    ((p * p + q * q) + r * r).sqrt()
 }
 
 /// Widen each run of `runs` (sorted, disjoint) outwards while `omega_e > level`, then join

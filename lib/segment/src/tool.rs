@@ -195,11 +195,24 @@ mod spill_tests {
             Params { tasks: Some(2), ..Params::default() },
             Params { tasks: Some(2), refine: Some(0.05), ..Params::default() },
             Params { threshold: super::super::dynamos::Threshold::Otsu, ..Params::default() },
+            Params {
+                tasks: Some(2),
+                postprocess: false,
+                edges: Some(crate::edges::Edges {
+                    factor: 2.0,
+                    cutoff_hz: 6.0,
+                    bias: Some(crate::edges::RestBias::default()),
+                }),
+                ..Params::default()
+            },
         ] {
             let mut rec = Recording::read(Some(&path)).unwrap();
             let got = rec.segment(&p).unwrap();
             let want = super::super::segment(&t, &g, &p).unwrap();
-            assert!(want.post.changes.iter().any(|c| matches!(c, Change::Split { .. })), "no split tried");
+            assert!(
+                !p.postprocess || want.post.changes.iter().any(|c| matches!(c, Change::Split { .. })),
+                "no split tried"
+            );
             assert_eq!(got.post.intervals, want.post.intervals);
             assert_eq!(got.post.changes, want.post.changes);
             assert_eq!(got.raw, want.raw);

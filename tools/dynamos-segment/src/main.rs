@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use imutraj_segment::Params;
 use imutraj_segment::dynamos::Threshold;
-use imutraj_segment::edges::Edges;
+use imutraj_segment::edges::{Edges, RestBias};
 use imutraj_segment::postprocess::{MergeRule, PostParams};
 use imutraj_segment::tool::{self, Options};
 
@@ -54,6 +54,12 @@ struct Args {
     /// addition to DynAMoS, off by default; see docs).
     #[arg(long, value_name = "K")]
     rest_edges: Option<f64>,
+    /// With --rest-edges: measure the edges on the gyroscope less its residual bias, the
+    /// per-axis median over the rest beside each edge (0.5 s from the movements, at most
+    /// 1.5 s long); the floor is then the noise, not the bias, and detected runs in which
+    /// nothing moves at --edge-cutoff are dropped (an addition, off by default; see docs).
+    #[arg(long, requires = "rest_edges")]
+    rest_bias: bool,
     /// Low-pass cut-off of the Ω that --rest-edges reads, Hz.
     #[arg(long, value_name = "HZ", default_value_t = 5.0)]
     edge_cutoff: f64,
@@ -88,7 +94,11 @@ fn main() -> ExitCode {
             tasks: a.tasks,
             task_frac: a.task_threshold,
             refine: a.refine,
-            edges: a.rest_edges.map(|factor| Edges { factor, cutoff_hz: a.edge_cutoff }),
+            edges: a.rest_edges.map(|factor| Edges {
+                factor,
+                cutoff_hz: a.edge_cutoff,
+                bias: a.rest_bias.then(RestBias::default),
+            }),
             postprocess: !a.no_postprocess,
         },
         report: a.report,

@@ -91,6 +91,9 @@ impl Recording {
         let lp = Lowpass::butter(p.order, p.cutoff_hz, fs_hz)?;
         let gyr = self.gyr.take().ok_or_else(|| Error::data("the recording was already segmented"))?;
         let omega_e = match &p.edges {
+            Some(e) if e.bias.is_some() => {
+                Some(filtered(&gyr, &Lowpass::butter(p.order, e.cutoff_hz, fs_hz)?)?)
+            }
             Some(e) => Some(omega(&gyr, &Lowpass::butter(p.order, e.cutoff_hz, fs_hz)?)?),
             None => None,
         };
@@ -234,7 +237,9 @@ fn push_opt(buf: &mut Vec<u8>, key: &[u8], v: Option<u32>) {
 /// Ω of the angular velocity `gyr` (one record of 3 values a sample): the three axes
 /// through one [`ZeroPhase`] (spilled), then `sqrt((x² + y²) + z²)` sample by sample, in the
 /// order of [`crate::dynamos::omega`], into a spill. The caller removes `gyr` once read.
-fn omega(gyr: &Spill, lp: &Lowpass) -> Result<Spill> {
+/// The three axes of `gyr` low-passed by `lp` (zero phase), a spill of 3 values a sample
+/// (`--rest-bias`; the same numbers as [`crate::dynamos::axes`]).
+fn filtered(gyr: &Spill, lp: &Lowpass) -> Result<Spill> {
     let mut zp = ZeroPhase::<3>::new(lp)?;
     {
         let mut r = gyr.forward()?;
@@ -243,7 +248,11 @@ fn omega(gyr: &Spill, lp: &Lowpass) -> Result<Spill> {
         }
     }
     // Errors in the order of the in-memory filter: x, then y, then z.
-    let f = zp.finish()?;
+    zp.finish()
+}
+
+fn omega(gyr: &Spill, lp: &Lowpass) -> Result<Spill> {
+    let f = filtered(gyr, lp)?;
     let mut out = SpillWriter::create("dynamos-segment-omega", 1)?;
     let mut r = f.forward()?;
     while let Some(v) = r.next_rec()? {
