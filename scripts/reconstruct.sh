@@ -22,8 +22,8 @@
 # pos_opt), scores.ndjson (per task, axis and method), table.md, one JSON report per stage
 # (calibrate, align, segment, orient, zupt, trajopt) and, with --figures, figures/*.svg.
 # --*-flags replace a stage's flags (word-split). Defaults: segment "--threshold fixed:0.06
-# --rest-edges 1.3 --edge-cutoff 6 --no-postprocess" (tuned on the UE-ADL tuning participants
-# ADL001/003/004 only, docs/dynamos-segment.md; "" runs DynAMoS as published), orient
+# --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess" (tuned on the chapter-3 tuning
+# participants ADL001/003/004 only, docs/dynamos-segment.md; "" runs DynAMoS as published), orient
 # "--method rest-anchored --acc-bias static" (the offline smoother anchored on the static
 # phases, with the accelerometer bias estimated from them, docs/orient.md;
 # "" runs the thesis's Madgwick filter), the others none.
@@ -36,7 +36,7 @@ figures=0
 label=""
 stage=all
 align_flags=""
-segment_flags="--threshold fixed:0.06 --rest-edges 1.3 --edge-cutoff 6 --no-postprocess"
+segment_flags="--threshold fixed:0.06 --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess"
 orient_flags="--method rest-anchored --acc-bias static"
 zupt_flags=""
 trajopt_flags=""
