@@ -16,6 +16,7 @@ mod static_run;
 pub mod taskframe;
 pub mod tool;
 pub mod valenti;
+pub mod vqf;
 
 /// An exact synthetic stream for tests (this crate's and zupt's, through the `synth` feature).
 #[cfg(any(test, feature = "synth"))]
@@ -59,6 +60,29 @@ pub enum Method {
     /// The offline smoother of [`rest`], anchored on the static labels.
     #[cfg_attr(feature = "clap", value(help = None::<&str>))]
     RestAnchored,
+    /// VQF 6D, online ([`vqf::Vqf`]).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
+    Vqf,
+    /// VQF 6D, offline ([`vqf::offline`]).
+    #[cfg_attr(feature = "clap", value(help = None::<&str>))]
+    VqfOffline,
+}
+
+impl Method {
+    /// Methods that hold a task's whole segment and solve it at its end.
+    pub fn holds(self) -> bool {
+        !matches!(self, Method::Madgwick)
+    }
+
+    /// The name of `--method`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Madgwick => "madgwick",
+            Method::RestAnchored => "rest-anchored",
+            Method::Vqf => "vqf",
+            Method::VqfOffline => "vqf-offline",
+        }
+    }
 }
 
 /// `--acc-bias`: the accelerometer bias of `--method rest-anchored`.
@@ -197,6 +221,21 @@ pub struct TaskReport {
     /// `--method rest-anchored --acc-bias static`: the estimate (absent otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub acc_bias: Option<AccBiasReport>,
+    /// `--method vqf | vqf-offline`: the filter's sampling time and bias (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vqf: Option<VqfReport>,
+}
+
+/// The VQF of one task segment (report).
+#[derive(Debug, Clone, Serialize)]
+pub struct VqfReport {
+    /// Nominal sampling time (the median step of the segment), s.
+    pub ts: f64,
+    /// Gyroscope bias estimate at the segment's first and last sample, rad/s.
+    pub bias_first: [f64; 3],
+    pub bias_last: [f64; 3],
+    /// Samples in a detected rest phase.
+    pub rest_samples: usize,
 }
 
 /// The accelerometer bias of one task segment (`--acc-bias static`, report).
@@ -232,7 +271,7 @@ pub struct StaticPeriodReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
     pub tool: &'static str,
-    /// `rest-anchored` (absent for Madgwick, whose report is unchanged).
+    /// `rest-anchored`, `vqf`, `vqf-offline` (absent for Madgwick, whose report is unchanged).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub method: Option<&'static str>,
     /// `time` or `angle` (rest-anchored only).

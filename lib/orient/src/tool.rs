@@ -26,6 +26,7 @@ use crate::taskframe::{self, RefFrame};
 use crate::{AccBias, Gravity, Method, Options, Report, TaskReport, valenti};
 
 mod rest_run;
+mod vqf_run;
 
 /// The fields `orient` reads from one record.
 pub(crate) struct Sample {
@@ -228,6 +229,7 @@ impl<W: std::io::Write> Run<'_, W> {
             warnings,
             static_periods: None,
             acc_bias: None,
+            vqf: None,
         };
         let rest_in =
             if opt.method == Method::RestAnchored { self.pre.iter().copied().collect() } else { Vec::new() };
@@ -283,8 +285,12 @@ impl<W: std::io::Write> Run<'_, W> {
     fn finish(&mut self) -> Result<()> {
         self.close_window()?;
         if let Some(mut seg) = self.seg.take() {
-            if self.opt.method == Method::RestAnchored && !seg.overflow {
-                self.finish_rest(&mut seg)?;
+            if !seg.overflow {
+                match self.opt.method {
+                    Method::RestAnchored => self.finish_rest(&mut seg)?,
+                    Method::Vqf | Method::VqfOffline => self.finish_vqf(&mut seg)?,
+                    Method::Madgwick => {}
+                }
             }
             if seg.rep.skipped.is_some() {
                 self.report.skipped_tasks.push(seg.label);
@@ -352,7 +358,7 @@ impl<W: std::io::Write> Run<'_, W> {
             };
             seg.rep.skipped = Some(format!("{why}: {what}"));
         }
-        let rest = opt.method == Method::RestAnchored;
+        let rest = opt.method.holds();
         if rest && !seg.broken {
             seg.rest_in.push(rest::In { t: s.t, acc: s.acc, gyr: s.gyr, mag: s.mag, still: s.still });
         }
@@ -456,7 +462,7 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
         stat: StaticRun::default(),
         report: Report {
             tool: "orient",
-            method: (opt.method == Method::RestAnchored).then_some("rest-anchored"),
+            method: opt.method.holds().then_some(opt.method.name()),
             spread: (opt.method == Method::RestAnchored).then_some(match opt.spread {
                 rest::Spread::Time => "time",
                 rest::Spread::Angle => "angle",

@@ -22,13 +22,19 @@ use imutraj_orient::{AccBias, Gravity, Method, Options};
 /// interpolated between them; the bias-corrected gyroscope integrated through the task;
 /// its inclination pulled onto the mean accelerometer of each static period, the
 /// correction spread over the dynamic phase between two of them.
+///
+/// `--method vqf | vqf-offline` (Laidig & Seel 2023, 6D; each task segment in memory): rest
+/// detected from the signals, the gyroscope bias re-estimated in every rest phase, the
+/// accelerometer low-pass filtered in an almost-inertial frame; `vqf-offline` runs it
+/// forwards and backwards and filters with zero phase.
 #[derive(Parser)]
 #[command(version)]
 struct Args {
     /// Input stream (default: standard input).
     input: Option<PathBuf>,
-    /// Attitude estimator: `madgwick` (the thesis) or `rest-anchored` (needs the fields
-    /// `task`, `phase` and `moving` of dynamos-segment; holds each task in memory).
+    /// Attitude estimator: `madgwick` (the thesis), `rest-anchored` (needs the fields
+    /// `task`, `phase` and `moving` of dynamos-segment; holds each task in memory), `vqf`
+    /// or `vqf-offline` (VQF 6D online / offline; hold each task in memory).
     #[arg(long, value_enum, default_value_t = Method::Madgwick)]
     method: Method,
     /// rest-anchored: spread each phase's end correction linearly in `time` or in the

@@ -118,7 +118,6 @@ impl<W: std::io::Write> Run<'_, W> {
                 ));
             }
         };
-        let n_ok = seg.rest_in.len() - n_pre;
         let qe = &solved.q[n_pre..];
         // Report: the first static period (the one before the task when there is one).
         if let Some(p) = solved.statics.first() {
@@ -151,6 +150,23 @@ impl<W: std::io::Write> Run<'_, W> {
                 })
                 .collect(),
         );
+        let acc: Vec<Vector3<f64>> = seg.rest_in[n_pre..].iter().map(|x| x.acc).collect();
+        self.write_segment(seg, held, qe, &acc)
+    }
+
+    /// Write a held segment with its attitude `qe` (sensor → earth, one per sample of the
+    /// segment up to a gap; the rest get null) and the accelerometer `acc` it used: the task
+    /// frame from the attitude at the task's first sample (docs/schema.md), `acc_free` by
+    /// `--gravity`.
+    pub(super) fn write_segment(
+        &mut self,
+        seg: &mut Seg,
+        held: Vec<Record>,
+        qe: &[UnitQuaternion<f64>],
+        acc: &[Vector3<f64>],
+    ) -> Result<()> {
+        let opt = self.opt;
+        let n_ok = qe.len();
         // Task frame from the attitude at the task's first sample (docs/schema.md).
         let r = match qe.first() {
             Some(q0) => {
@@ -166,7 +182,7 @@ impl<W: std::io::Write> Run<'_, W> {
             None => UnitQuaternion::identity(),
         };
         let qt: Vec<UnitQuaternion<f64>> = qe.iter().map(|q| r * q).collect();
-        let acc_t: Vec<Vector3<f64>> = qt.iter().zip(&seg.rest_in[n_pre..]).map(|(q, s)| q * s.acc).collect();
+        let acc_t: Vec<Vector3<f64>> = qt.iter().zip(acc).map(|(q, a)| q * a).collect();
         let gref = match opt.gravity {
             Gravity::Model => Some(Vector3::new(0.0, 0.0, opt.g)),
             Gravity::Mean => {
