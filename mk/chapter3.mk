@@ -35,7 +35,8 @@ CH3_DATA := testdata/ue_adl
 CH3_SIM := $(CH3)/sim
 CH3_RECS := $(sort $(foreach p,$(CH3_PARTICIPANTS),$(patsubst $(CH3_DATA)/%.ndjson.gz,%,$(wildcard $(CH3_DATA)/$(p)D[LR][0-9].ndjson.gz))))
 CH3_TRAJ := $(foreach r,$(CH3_RECS),$(CH3)/recordings/$(r)/trajectories.ndjson)
-CH3_DIAG := $(foreach r,$(CH3_RECS),$(CH3)/diagnosis/$(r).ndjson) $(foreach r,$(CH3_RECS),$(CH3)/floor/$(r).ndjson)
+CH3_DIAG := $(foreach r,$(CH3_RECS),$(CH3)/diagnosis/$(r).ndjson) $(foreach r,$(CH3_RECS),$(CH3)/floor/$(r).ndjson) \
+  $(foreach r,$(CH3_RECS),$(CH3)/plain/$(r).ndjson)
 # Leave-one-trial-out: the body measurements of trial ADLnnnDSk are the means over the same
 # participant's other trials with the same arm (never the scored trial's own mocap).
 ch3_others = $(filter-out $(1),$(filter $(shell echo $(1) | cut -c1-8)%,$(CH3_RECS)))
@@ -111,6 +112,15 @@ $(CH3)/recordings/%/trajectories.ndjson: $(CH3)/recordings/%/zupt.ndjson $(CH3)/
 $(CH3)/diagnosis/%.ndjson: $(CH3_SIM)/%/meta.json $(CH3)/cal.json
 	@mkdir -p $(CH3)/diagnosis
 	$(call ch3_true_phases,$(CH3_SIM)/$*,$(CH3)/cal.json,$(CH3)/diagnosis/$*)
+
+# The thesis's own ZUPT (`zupt --plain`: no de-drift) on the same stream, its score rows only,
+# as method `pos_zupt_plain`, to set beside the thesis's ZUPT row.
+$(CH3)/plain/%.ndjson: $(CH3)/recordings/%/zupt.ndjson
+	@mkdir -p $(CH3)/plain
+	@$(RELEASE)/zupt --plain $< 2> $@.log | sed 's/"pos_zupt":/"pos_zupt_plain":/' > $@.stream
+	@$(RELEASE)/score --ref ref_task --est ZUPT-plain=pos_zupt_plain $@.stream 2>> $@.log \
+	  | sed 's|"input":"[^"]*"|"input":"$(CH3)/recordings/$*/trajectories.ndjson"|' > $@.tmp
+	@rm -f $@.stream && mv $@.tmp $@
 
 # The floor: the same movements with an ideal sensor (--noise none, its own ideal calibration)
 # and the true phases: what is left is the method's own error (integration, orientation).

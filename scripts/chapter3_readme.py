@@ -18,7 +18,13 @@ THESIS = {  # Table 3.1: mean ± std, cm and % ROM, x / y / z
     "optimised": {"cm": [(2.0, 1.2), (1.2, 0.72), (1.4, 0.71)], "pct": [(6.7, 4.0), (4.3, 2.4), (4.8, 2.5)]},
 }
 FIELD = {"DDI": "pos_ddi", "ZUPT": "pos_zupt", "min-jerk": "pos_mj", "optimised": "pos_opt",
-         "imutraj objective": "pos_opt_imutraj"}
+         "imutraj objective": "pos_opt_imutraj", "ZUPT, plain (the thesis's)": "pos_zupt_plain",
+         "RTS smoother": "pos_rts", "optimised from RTS": "pos_opt_rts"}
+# Rows beside Table 3.1, each with the thesis row it is set beside (None: the thesis has none).
+# `ZUPT` is zupt's default since issue 18 (linear de-drift); the plain one is the thesis's.
+BESIDE = [("DDI", "DDI"), ("ZUPT, plain (the thesis's)", "ZUPT"), ("ZUPT", "ZUPT"),
+          ("RTS smoother", None), ("optimised", "optimised"), ("optimised from RTS", "optimised"),
+          ("imutraj objective", "optimised")]
 AXES = ("x", "y", "z")
 
 
@@ -53,8 +59,20 @@ def pct_of(summ, method, axis):
 
 
 summ = summaries(f"{d}/summary_by_subject.ndjson")
-table = open(f"{d}/table.md").read()
-final = open(f"{d}/table_final.md").read()
+
+
+def short_skips(text):
+    """score lists every skipped (task, method) pair; the README gives the count (score.log has them)."""
+    out = []
+    for line in text.splitlines():
+        if line.startswith("Skipped "):
+            line = line.split(":", 1)[0] + " (a task without four phases or without body measurements has no `pos_mj`/`pos_opt`; `score.log` lists them)."
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+table = short_skips(open(f"{d}/table.md").read())
+final = short_skips(open(f"{d}/table_final.md").read())
 lines = []
 w = lines.append
 real = source == "real"
@@ -77,12 +95,16 @@ if real:
       "trials with the same arm* (leave-one-trial-out, `subjects/<trial>.json`); the scored trial's "
       "own mocap never enters its estimate. A trial none of whose siblings segments into four phases "
       "in every task has no measurements and no optimised estimate (`subjects/*.json` says so).\n")
+    import re
+    _src = open(f"{__import__('os').path.dirname(__file__)}/reconstruct.sh").read()
+    _flags = {k: (re.search(rf'^{k}_flags="([^"]*)"', _src, re.M) or [None, "?"])[1]
+              for k in ("segment", "orient", "zupt")}
     w("Every recording runs through one shell pipe of the tools, the README's "
       "(`scripts/reconstruct.sh`: `imu-calibrate apply | vicon-align | dynamos-segment | orient | "
       "zupt`, then `trajopt`), with the flags chosen on the tuning participants: dynamos-segment "
-      "`--threshold fixed:0.06 --rest-edges 1.3 --edge-cutoff 6 --no-postprocess` and orient "
-      "`--method rest-anchored --acc-bias static` (the thesis's DynAMoS and Madgwick stay the "
-      "tools' defaults); `score` compares each task's trajectory with `ref_task`.\n")
+      f"`{_flags['segment']}`, orient `{_flags['orient']}` and zupt `{_flags['zupt']}` (the thesis's "
+      "DynAMoS and Madgwick stay the tools' defaults, and `zupt --plain` is the thesis's ZUPT); "
+      "`score` compares each task's trajectory with `ref_task`.\n")
 else:
     w("# Chapter 3 reproduction on the minimum-jerk simulator (simulated data)\n")
     w(f"Produced by `make chapter3 CH3_SOURCE=synthetic`: `imu-sim r2g` simulates the cohort (seed "
@@ -99,25 +121,36 @@ w("cm: mean ± std over tasks of each task's mean absolute error; % ROM as thesi
 label = "this run (real kinematics)" if real else "this run (simulated)"
 w(f"| method | axis | thesis cm | {label} cm | thesis % ROM | {label} % ROM |")
 w("|---|---|--:|--:|--:|--:|")
-for m in ("DDI", "ZUPT", "optimised", "imutraj objective"):
+for m, tm in BESIDE:
+    if cm_of(summ, FIELD[m], "x") is None:
+        continue
     for i, a in enumerate(AXES):
         cm, pct = cm_of(summ, FIELD[m], a), pct_of(summ, FIELD[m], a)
-        t = THESIS.get(m, THESIS["optimised"])
-        w(f"| {m} | {a} | {cell(t['cm'][i])} | {cell(cm, 2)} | {cell(t['pct'][i])} | {cell(pct)} |")
-w("\n`optimised` is trajopt's default, the thesis objective (§3.3.6–3.3.7: coupled symmetry eq. 3.2 "
+        t = THESIS.get(tm) if tm else None
+        tcm, tpct = (cell(t["cm"][i]), cell(t["pct"][i])) if t else ("–", "–")
+        w(f"| {m} | {a} | {tcm} | {cell(cm, 2)} | {tpct} | {cell(pct)} |")
+w("\n`ZUPT, plain` is the thesis's ZUPT (`zupt --plain`: velocity reset to zero in every static "
+  "phase, nothing else), set beside its ZUPT row. `ZUPT` is zupt's default since project issue 18: "
+  "the same with the residual velocity removed linearly over each dynamic interval. `RTS smoother` "
+  "is `zupt --method rts`: a zero-velocity-aided error-state Kalman filter with Rauch–Tung–Striebel "
+  "smoothing over each task (docs/zupt.md); like ZUPT it uses no body measurement, and the thesis "
+  "has no such row (§4 names an EKF as the next step). `optimised` is trajopt's default, the thesis "
+  "objective (§3.3.6–3.3.7: coupled symmetry eq. 3.2 "
   "and smoothness eq. 3.5 as printed, the mean absolute error to the three-level reference of "
   "§3.3.7, the trajectory returning to its start, and a quadratic tie to the ZUPT estimate that "
-  "stands in for fmincon's starting point; docs/trajopt.md). `imutraj objective` is the project's "
+  "stands in for fmincon's starting point; docs/trajopt.md); `optimised from RTS` is the same "
+  "objective started from and tied to the smoother's trajectory (`trajopt --init pos_rts`). "
+  "`imutraj objective` is the project's "
   "error-model objective (`trajopt --objective imutraj`: five levels, a de-drifted ZUPT-velocity tie "
-  "weighted by a drift model), a measured alternative; its thesis columns repeat the thesis's "
-  "optimised row.\n")
+  "weighted by a drift model), a measured alternative. The optimised rows' thesis columns repeat "
+  "the thesis's optimised row.\n")
 # The optimised rows cover only the tasks with four phases (and measurements): set ZUPT and
 # both objectives side by side on exactly those tasks.
 per_task = defaultdict(dict)
 for r in rows_of(f"{d}/scores.ndjson"):
     if r.get("row") == "task" and r.get("mae_cm") is not None:
         per_task[(r["input"], r["task"], r["axis"])][r["method"]] = r["mae_cm"]
-same = {m: [] for m in ("pos_zupt", "pos_opt", "pos_opt_imutraj")}
+same = {m: [] for m in ("pos_zupt", "pos_rts", "pos_opt", "pos_opt_rts", "pos_opt_imutraj")}
 for a in AXES:
     both = [v for k, v in per_task.items() if k[2] == a and "pos_opt" in v and "pos_zupt" in v]
     for m in same:
@@ -127,8 +160,11 @@ n_same = sum(1 for k, v in per_task.items() if k[2] == "x" and "pos_opt" in v an
 if n_same:
     fmt = lambda xs: " / ".join("n/a" if x is None else f"{x:.2f}" for x in xs)  # noqa: E731
     w(f"\nOn the same {n_same} tasks (those with an optimised estimate), mean absolute error x / y / z: "
-      f"ZUPT {fmt(same['pos_zupt'])} cm, thesis objective {fmt(same['pos_opt'])} cm, imutraj "
-      f"objective {fmt(same['pos_opt_imutraj'])} cm.\n")
+      f"ZUPT {fmt(same['pos_zupt'])} cm, "
+      + (f"RTS smoother {fmt(same['pos_rts'])} cm, " if any(same['pos_rts']) else "")
+      + f"thesis objective {fmt(same['pos_opt'])} cm, "
+      + (f"thesis objective from RTS {fmt(same['pos_opt_rts'])} cm, " if any(same['pos_opt_rts']) else "")
+      + f"imutraj objective {fmt(same['pos_opt_imutraj'])} cm.\n")
 ref_cm = [cm_of(summ, FIELD["min-jerk"], a) for a in AXES]
 w("\nThe bare reference (`min-jerk`, the optimiser's prior built from the measurements alone) "
   "scores " + " / ".join(cell(c, 2) for c in ref_cm) + " cm (x / y / z).\n")
@@ -145,17 +181,18 @@ if real:
         for t in json.load(open(seg)).get("tasks", []):
             four[p][0] += len(t.get("phases", [])) == 4
             four[p][1] += 1
-    w("| participant | tasks | with four phases | ZUPT | opt tasks | optimised | imutraj objective |")
-    w("|---|--:|--:|--:|--:|--:|--:|")
+    w("| participant | tasks | with four phases | ZUPT | RTS smoother | opt tasks | optimised | imutraj objective |")
+    w("|---|--:|--:|--:|--:|--:|--:|--:|")
     for g in sorted({k[0] for k in summ if k[0] is not None}):
         def per(method):
             n = summ.get((g, method, "x"), {}).get("n_tasks", 0)
             return n, (" / ".join(f"{cm_of(summ, method, a, g)[0]:.2f}" for a in AXES) if n else "–")
         nz, z = per("pos_zupt")
+        _, rt = per("pos_rts")
         no, o = per("pos_opt")
         _, oi = per("pos_opt_imutraj")
         f4 = four.get(json.loads(g), [0, 0])
-        w(f"| {json.loads(g)} | {nz} | {f4[0]} of {f4[1]} | {z} | {no} | {o} | {oi} |")
+        w(f"| {json.loads(g)} | {nz} | {f4[0]} of {f4[1]} | {z} | {rt} | {no} | {o} | {oi} |")
     w("")
     diag = summaries(f"{d}/diagnosis_by_subject.ndjson")
     floor = summaries(f"{d}/floor_by_subject.ndjson")

@@ -18,14 +18,26 @@ done
 dir=$1 noise=$2 seed=$3
 shift 3
 bin="${IMUTRAJ_BIN:-$(cd "$(dirname "$0")/.." && pwd)/target/release}"
-est=(--est DDI=pos_ddi --est ZUPT=pos_zupt --est min-jerk=pos_mj --est optimised=pos_opt
-  --est imutraj-objective=pos_opt_imutraj)
+# Every estimate the streams have: `zupt --method rts` (the pipe's default) adds pos_rts and
+# trajopt then pos_opt_rts.
+rts=0
+if head -c 100000 "$1" | grep -c '"pos_rts"' > /dev/null; then rts=1; fi
+est=(--est DDI=pos_ddi --est ZUPT=pos_zupt)
+if [ "$rts" = 1 ]; then est+=(--est RTS=pos_rts); fi
+est+=(--est min-jerk=pos_mj --est optimised=pos_opt)
+if [ "$rts" = 1 ] && grep -q -l '"pos_opt_rts"' "$@" 2> /dev/null; then est+=(--est optimised-from-RTS=pos_opt_rts); fi
+est+=(--est imutraj-objective=pos_opt_imutraj)
 mkdir -p "$dir/figures"
 
 "$bin/score" --ref ref_task "${est[@]}" "$@" > "$dir/scores.ndjson" 2> "$dir/score.log"
-"$bin/score" --ref ref_task "${est[@]}" --by subject "$@" > "$dir/summary_by_subject.ndjson" 2>> "$dir/score.log"
-"$bin/score" --ref ref_task "${est[@]}" --format table "$@" > "$dir/table.md" 2>> "$dir/score.log"
-"$bin/score" --ref ref_task "${est[@]}" --format table --metric final "$@" > "$dir/table_final.md" 2>> "$dir/score.log"
+# The thesis's plain ZUPT (mk/chapter3.mk, plain/) joins the rows, so the tables show it too.
+rows=("$dir/scores.ndjson")
+if [ -d "$dir/plain" ]; then
+  mapfile -t -O 1 rows < <(ls "$dir"/plain/*.ndjson 2> /dev/null)
+fi
+"$bin/score" --from-rows --by subject "${rows[@]}" > "$dir/summary_by_subject.ndjson" 2>> "$dir/score.log"
+"$bin/score" --from-rows --format table "${rows[@]}" > "$dir/table.md" 2>> "$dir/score.log"
+"$bin/score" --from-rows --format table --metric final "${rows[@]}" > "$dir/table_final.md" 2>> "$dir/score.log"
 diag=()
 if [ -d "$dir/diagnosis" ]; then
   mapfile -t diag < <(ls "$dir"/diagnosis/*.ndjson 2> /dev/null)

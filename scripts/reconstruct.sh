@@ -18,15 +18,17 @@
 # run `--stage front` for each trial, `trajopt measure DIR*/zupt.ndjson > subject.json`, then
 # `--stage back`).
 #
-# Writes into DIR: trajectories.ndjson (every sample with ref_task, pos_ddi, pos_zupt, pos_mj,
-# pos_opt), scores.ndjson (per task, axis and method), table.md, one JSON report per stage
+# Writes into DIR: trajectories.ndjson (every sample with ref_task, pos_ddi, pos_zupt, pos_rts,
+# pos_mj, pos_opt, pos_opt_rts, pos_opt_imutraj), scores.ndjson (per task, axis and method), table.md, one JSON report per stage
 # (calibrate, align, segment, orient, zupt, trajopt) and, with --figures, figures/*.svg.
 # --*-flags replace a stage's flags (word-split). Defaults: segment "--threshold fixed:0.06
 # --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess" (tuned on the chapter-3 tuning
 # participants ADL001/003/004 only, docs/dynamos-segment.md; "" runs DynAMoS as published), orient
 # "--method rest-anchored --acc-bias static" (the offline smoother anchored on the static
 # phases, with the accelerometer bias estimated from them, docs/orient.md;
-# "" runs the thesis's Madgwick filter), the others none.
+# "" runs the thesis's Madgwick filter), zupt "--method rts" (ZUPT with linear de-drift, plus the
+# zero-velocity-aided Kalman/RTS smoother's pos_rts, docs/zupt.md; "--plain" is the thesis's
+# ZUPT), trajopt none.
 # --true-phases takes the phases from a simulator's truth.ndjson instead of dynamos-segment
 # (scripts/true_phases.py): a diagnosis of what the phases cost, never a result.
 set -euo pipefail
@@ -38,7 +40,7 @@ stage=all
 align_flags=""
 segment_flags="--threshold fixed:0.06 --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess"
 orient_flags="--method rest-anchored --acc-bias static"
-zupt_flags=""
+zupt_flags="--method rts"
 trajopt_flags=""
 true_phases=""
 while [ $# -gt 0 ]; do
@@ -95,18 +97,30 @@ if [ "$subject" = measure ]; then
   "$bin/trajopt" measure "$out/zupt.ndjson" > "$out/subject.json"
   subject="$out/subject.json"
 fi
+has_rts=0
+if head -c 100000 "$out/zupt.ndjson" | grep -c '"pos_rts"' > /dev/null; then has_rts=1; fi
 # The thesis objective (trajopt's default) writes pos_mj/pos_opt; the project's error-model
 # objective runs beside it as a measured alternative (pos_mj_imutraj/pos_opt_imutraj).
 "$bin/trajopt" $trajopt_flags --subject "$subject" --report "$out/trajopt.json" < "$out/zupt.ndjson" \
   | "$bin/trajopt" --objective imutraj --out-field pos_opt_imutraj --ref-field pos_mj_imutraj \
-    --subject "$subject" --report "$out/trajopt_imutraj.json" > "$out/trajectories.ndjson.tmp"
+    --subject "$subject" --report "$out/trajopt_imutraj.json" \
+  | if [ "$has_rts" = 1 ]; then
+      # The thesis objective again, started from and tied to the smoother's trajectory
+      # (issue 18 item 6); its reference is the same pos_mj.
+      "$bin/trajopt" $trajopt_flags --init pos_rts --out-field pos_opt_rts --subject "$subject" \
+        --report "$out/trajopt_rts.json"
+    else cat; fi > "$out/trajectories.ndjson.tmp"
 mv "$out/trajectories.ndjson.tmp" "$out/trajectories.ndjson"
 
 
-"$bin/score" --ref ref_task --est DDI=pos_ddi --est ZUPT=pos_zupt --est min-jerk=pos_mj --est optimised=pos_opt \
-  --est imutraj-objective=pos_opt_imutraj "$out/trajectories.ndjson" > "$out/scores.ndjson"
-"$bin/score" --ref ref_task --est DDI=pos_ddi --est ZUPT=pos_zupt --est min-jerk=pos_mj --est optimised=pos_opt \
-  --est imutraj-objective=pos_opt_imutraj --format table "$out/trajectories.ndjson" > "$out/table.md" 2>/dev/null
+# Every estimate the stream has (zupt --method rts adds pos_rts, hence pos_opt_rts).
+est=(--est DDI=pos_ddi --est ZUPT=pos_zupt)
+if [ "$has_rts" = 1 ]; then est+=(--est RTS=pos_rts); fi
+est+=(--est min-jerk=pos_mj --est optimised=pos_opt)
+if [ "$has_rts" = 1 ]; then est+=(--est optimised-from-RTS=pos_opt_rts); fi
+est+=(--est imutraj-objective=pos_opt_imutraj)
+"$bin/score" --ref ref_task "${est[@]}" "$out/trajectories.ndjson" > "$out/scores.ndjson"
+"$bin/score" --ref ref_task "${est[@]}" --format table "$out/trajectories.ndjson" > "$out/table.md" 2>/dev/null
 
 if [ "$figures" = 1 ]; then
   mkdir -p "$out/figures"

@@ -129,6 +129,11 @@ fn default_label(field: &str) -> &str {
         "pos_zupt" | "vel_zupt" => "ZUPT",
         "pos_opt" => "optimised",
         "pos_mj" => "minimum jerk",
+        "pos_rts" | "vel_rts" => "RTS smoother",
+        "pos_opt_rts" => "optimised from RTS",
+        "pos_opt_imutraj" => "imutraj objective",
+        "pos_mj_imutraj" => "minimum jerk (imutraj)",
+        "pos_zupt_plain" => "ZUPT, plain",
         f => f,
     }
 }
