@@ -228,7 +228,7 @@ pub fn widen_debiased<A: Series + ?Sized>(
             // Too short to be a rest (often the dip inside one movement): no measure.
             return (a0, a0);
         }
-        if near_end { (a.max(b - width), b) } else { (a, b.min(a + width)) }
+        if near_end { (a.max(b.saturating_sub(width)), b) } else { (a, b.min(a + width)) }
     };
     let mut hist = LogHist::new();
     // Per-axis median of the window, and its deviations into the floor's histogram.
