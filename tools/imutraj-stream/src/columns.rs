@@ -107,10 +107,13 @@ impl Columns {
             !c.null_only
                 || !self.by_field[c.field].iter().any(|&o| {
                     let o = &self.cols[o];
-                    !o.null_only && o.name.len() > c.name.len() + 1 && o.name.starts_with(&format!("{}_", c.name))
+                    !o.null_only
+                        && o.name.len() > c.name.len() + 1
+                        && o.name.starts_with(&format!("{}_", c.name))
                 })
         };
-        let all: Vec<usize> = self.by_field.iter().flatten().copied().filter(|&c| keep(&self.cols[c])).collect();
+        let all: Vec<usize> =
+            self.by_field.iter().flatten().copied().filter(|&c| keep(&self.cols[c])).collect();
         let Some(select) = select else {
             return Ok(all.into_iter().map(|c| self.cols[c].clone()).collect());
         };
@@ -157,8 +160,18 @@ mod tests {
         assert_eq!(
             names,
             [
-                "t", "ref_pos_x", "ref_pos_y", "ref_pos_z", "markers_O_x", "markers_O_y", "markers_O_z",
-                "markers_X_x", "markers_X_y", "markers_X_z", "note", "extra"
+                "t",
+                "ref_pos_x",
+                "ref_pos_y",
+                "ref_pos_z",
+                "markers_O_x",
+                "markers_O_y",
+                "markers_O_z",
+                "markers_X_x",
+                "markers_X_y",
+                "markers_X_z",
+                "note",
+                "extra"
             ]
         );
         assert_eq!(got[10].1, Kind::Text);

@@ -29,7 +29,11 @@ pub enum Leaf<'a> {
 
 /// Calls `out(name, leaf)` for every scalar of the value `raw` (JSON text) of field `key`,
 /// in the order of the text.
-pub fn leaves<'a>(key: &str, raw: &'a str, out: &mut dyn FnMut(&str, Leaf<'a>) -> Result<(), String>) -> Result<(), String> {
+pub fn leaves<'a>(
+    key: &str,
+    raw: &'a str,
+    out: &mut dyn FnMut(&str, Leaf<'a>) -> Result<(), String>,
+) -> Result<(), String> {
     let mut name = key.to_owned();
     let mut w = Walker { s: raw, b: raw.as_bytes(), i: 0 };
     w.ws();
@@ -138,7 +142,11 @@ impl<'a> Walker<'a> {
             _ => Err(format!("not JSON at byte {} of a field", start + 1)),
         }
     }
-    fn value(&mut self, name: &mut String, out: &mut dyn FnMut(&str, Leaf<'a>) -> Result<(), String>) -> Result<(), String> {
+    fn value(
+        &mut self,
+        name: &mut String,
+        out: &mut dyn FnMut(&str, Leaf<'a>) -> Result<(), String>,
+    ) -> Result<(), String> {
         let base = name.len();
         match self.peek() {
             Some(b'"') => {
@@ -256,7 +264,17 @@ mod tests {
     #[test]
     fn nulls_nested_objects_and_strings() {
         let v = flat("markers", r#"{"O":[1,2,3],"X":null,"odd key":{"n":[true,false]}}"#);
-        assert_eq!(names(&v), ["markers_O_x", "markers_O_y", "markers_O_z", "markers_X", "markers_odd key_n_1", "markers_odd key_n_2"]);
+        assert_eq!(
+            names(&v),
+            [
+                "markers_O_x",
+                "markers_O_y",
+                "markers_O_z",
+                "markers_X",
+                "markers_odd key_n_1",
+                "markers_odd key_n_2"
+            ]
+        );
         assert_eq!(v[3].1, Leaf::Null);
         assert_eq!(v[4].1, Leaf::Bool(true));
         let s = flat("note", r#""a, \"b\"\nc \u00e9""#);

@@ -81,7 +81,11 @@ fn second_pass(
 }
 
 /// The selected columns and a map from each flattened name to its position.
-fn layout(cols: &Columns, fields: Option<&[String]>, input: &str) -> Result<(Vec<Column>, HashMap<String, usize>)> {
+fn layout(
+    cols: &Columns,
+    fields: Option<&[String]>,
+    input: &str,
+) -> Result<(Vec<Column>, HashMap<String, usize>)> {
     let chosen = cols.ordered(fields).map_err(|m| Error::usage(format!("{input}: {m}")))?;
     let index = chosen.iter().enumerate().map(|(i, c)| (c.name.clone(), i)).collect();
     Ok((chosen, index))
@@ -108,7 +112,12 @@ pub fn push_cell(out: &mut Vec<u8>, s: &str, delimiter: u8, always: bool) {
 
 /// `to-csv` on a reader: the header row, then one row a record, to `out`. `reread` is the
 /// input's path when it can be opened again ([`cli::rereadable`]).
-pub fn csv<R: BufRead>(r: &mut Reader<R>, reread: Option<&Path>, opts: &CsvOptions, out: &mut impl Write) -> Result<()> {
+pub fn csv<R: BufRead>(
+    r: &mut Reader<R>,
+    reread: Option<&Path>,
+    opts: &CsvOptions,
+    out: &mut impl Write,
+) -> Result<()> {
     let input = r.name().to_owned();
     let (cols, again) = first_pass(r, reread)?;
     let (chosen, index) = layout(&cols, opts.fields.as_deref(), &input)?;
@@ -178,13 +187,20 @@ enum Store {
 }
 
 /// `to-mat` on a reader: the bytes of the MAT-file.
-pub fn mat<R: BufRead>(r: &mut Reader<R>, reread: Option<&Path>, fields: Option<&[String]>) -> Result<Vec<u8>> {
+pub fn mat<R: BufRead>(
+    r: &mut Reader<R>,
+    reread: Option<&Path>,
+    fields: Option<&[String]>,
+) -> Result<Vec<u8>> {
     let input = r.name().to_owned();
     let (cols, again) = first_pass(r, reread)?;
     let (chosen, index) = layout(&cols, fields, &input)?;
     let n = cols.records();
     if n > mat::MAX_ROWS {
-        return Err(Error::data_in(input, format!("{n} records: a MAT-file variable holds at most {}", mat::MAX_ROWS)));
+        return Err(Error::data_in(
+            input,
+            format!("{n} records: a MAT-file variable holds at most {}", mat::MAX_ROWS),
+        ));
     }
     let mut names: HashMap<String, &str> = HashMap::new();
     for c in &chosen {
@@ -287,7 +303,8 @@ mod tests {
              0,0.10,-2e-3,1E+2,,,,,\"a, \"\"b\"\"\",\n\
              0.5,,,,1,0,0,0.0,\"\",true\n"
         );
-        let opts = CsvOptions { fields: Some(vec!["sat".into(), "q_z".into()]), delimiter: b'\t', na: "NA".into() };
+        let opts =
+            CsvOptions { fields: Some(vec!["sat".into(), "q_z".into()]), delimiter: b'\t', na: "NA".into() };
         assert_eq!(run_csv(text, &opts).unwrap(), "sat\tq_z\nNA\tNA\ntrue\t0.0\n");
     }
 
@@ -302,7 +319,10 @@ mod tests {
         let text = recs.join("\n");
         let got = run_csv(&text, &CsvOptions::default()).unwrap();
         let rows = parse_csv(&got);
-        assert_eq!(rows[0], ["t", "acc_x", "acc_y", "acc_z", "label", "ref_q_w", "ref_q_x", "ref_q_y", "ref_q_z"]);
+        assert_eq!(
+            rows[0],
+            ["t", "acc_x", "acc_y", "acc_z", "label", "ref_q_w", "ref_q_x", "ref_q_y", "ref_q_z"]
+        );
         for (line, row) in recs.iter().zip(&rows[1..]) {
             let v: serde_json::Value = serde_json::from_str(line).unwrap();
             assert_eq!(row[0], line[5..].split(',').next().unwrap());
@@ -313,7 +333,8 @@ mod tests {
             }
             assert_eq!(row[4], v["label"].as_str().unwrap());
             match v["ref_q"].as_array() {
-                Some(q) => (0..4).for_each(|k| assert_eq!(row[5 + k].parse::<f64>().unwrap(), q[k].as_f64().unwrap())),
+                Some(q) => (0..4)
+                    .for_each(|k| assert_eq!(row[5 + k].parse::<f64>().unwrap(), q[k].as_f64().unwrap())),
                 None => assert!(row[5..].iter().all(String::is_empty)),
             }
         }
@@ -321,7 +342,8 @@ mod tests {
     }
 
     fn parse_csv(s: &str) -> Vec<Vec<String>> {
-        let (mut rows, mut row, mut cell, mut quoted, mut it) = (vec![], vec![], String::new(), false, s.chars().peekable());
+        let (mut rows, mut row, mut cell, mut quoted, mut it) =
+            (vec![], vec![], String::new(), false, s.chars().peekable());
         while let Some(c) = it.next() {
             match (quoted, c) {
                 (true, '"') if it.peek() == Some(&'"') => {
@@ -349,7 +371,8 @@ mod tests {
 
     #[test]
     fn bad_data_is_located() {
-        let e = run_csv("{\"t\":0}\n{\"t\":1,\"a\":[1,2,3],\"a_x\":2}\n", &CsvOptions::default()).unwrap_err();
+        let e =
+            run_csv("{\"t\":0}\n{\"t\":1,\"a\":[1,2,3],\"a_x\":2}\n", &CsvOptions::default()).unwrap_err();
         assert_eq!(e.to_string(), "in:2: field `a_x`: two values of this record give the column `a_x`");
         let opts = CsvOptions { fields: Some(vec!["b".into()]), ..CsvOptions::default() };
         let e = run_csv("{\"t\":0}\n", &opts).unwrap_err();

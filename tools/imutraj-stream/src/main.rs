@@ -80,6 +80,8 @@ fn main() -> ExitCode {
         Cmd::ToCsv { input, fields, delimiter, na } => {
             imutraj_stream::to_csv(input.as_deref(), &CsvOptions { fields, delimiter, na })
         }
-        Cmd::ToMat { input, out, fields } => imutraj_stream::to_mat(input.as_deref(), &out, fields.as_deref()),
+        Cmd::ToMat { input, out, fields } => {
+            imutraj_stream::to_mat(input.as_deref(), &out, fields.as_deref())
+        }
     })
 }

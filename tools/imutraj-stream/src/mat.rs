@@ -1,6 +1,6 @@
 //! A writer of MATLAB level-5 MAT-files (the format `load` reads by default; `save -v6`
 //! writes the same, `-v7` adds compression), just the element types `to-mat` needs:
-//! double column vectors and cell arrays of character rows.
+//! double column vectors and cell arrays of character rows (UTF-8).
 //!
 //! Why not a crate: `matfile` (which lib/import uses to read) only reads, and `matrw`
 //! (0.1.x, one author, new) was not worth a dependency for ~100 lines. Spec: The
@@ -12,11 +12,11 @@ use std::io::Write;
 
 /// Data types of the data element tag (spec: "Data Element Format", Table 1-1).
 const MI_INT8: u32 = 1;
-const MI_UINT16: u32 = 4;
 const MI_INT32: u32 = 5;
 const MI_UINT32: u32 = 6;
 const MI_DOUBLE: u32 = 9;
 const MI_MATRIX: u32 = 14;
+const MI_UTF8: u32 = 16;
 
 /// Array classes (spec: "Array Flags Subelement", Table 1-3 "MATLAB Array Types and
 /// Classes").
@@ -99,15 +99,18 @@ pub fn write_doubles(out: &mut impl Write, name: &str, v: &[f64]) -> std::io::Re
     Ok(())
 }
 
-/// A 1×len char array (UTF-16 code units as miUINT16, as MATLAB stores `char`), or 0×0
-/// for an empty string, with an empty name: one element of a cell array.
+/// A 1×len char array, or 0×0 for an empty string, with an empty name: one element of a
+/// cell array. The text is miUTF8 (spec: Table 1-1, "Unicode UTF-8 Encoded Character
+/// Data"), what SciPy's `savemat` writes and MATLAB reads; `len` counts Unicode scalar
+/// values (SciPy's rule; MATLAB counts UTF-16 units, which differs only outside the BMP).
+/// Not miUINT16: SciPy's `loadmat` decodes that with the system codec by default and
+/// mangles any non-ASCII text.
 fn char_row(out: &mut Vec<u8>, s: &str) {
-    let units: Vec<u16> = s.encode_utf16().collect();
-    let mut body = Vec::with_capacity(64 + 2 * units.len());
-    let (r, c) = if units.is_empty() { (0, 0) } else { (1, units.len()) };
+    let mut body = Vec::with_capacity(64 + s.len());
+    let n = s.chars().count();
+    let (r, c) = if n == 0 { (0, 0) } else { (1, n) };
     array_head(&mut body, MX_CHAR_CLASS, r, c, "");
-    let data: Vec<u8> = units.iter().flat_map(|u| u.to_le_bytes()).collect();
-    element(&mut body, MI_UINT16, &data);
+    element(&mut body, MI_UTF8, s.as_bytes());
     element(out, MI_MATRIX, &body);
 }
 
