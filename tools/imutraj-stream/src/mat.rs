@@ -10,7 +10,8 @@
 
 use std::io::Write;
 
-/// Data types of the data element tag (spec: "Data Element Format", Table 1-1).
+/// Data types of the data element tag (spec: "Data Element Format", its table of MAT-file
+/// data types).
 const MI_INT8: u32 = 1;
 const MI_INT32: u32 = 5;
 const MI_UINT32: u32 = 6;
@@ -18,8 +19,8 @@ const MI_DOUBLE: u32 = 9;
 const MI_MATRIX: u32 = 14;
 const MI_UTF8: u32 = 16;
 
-/// Array classes (spec: "Array Flags Subelement", Table 1-3 "MATLAB Array Types and
-/// Classes").
+/// Array classes (spec: "Array Flags Subelement", its table of MATLAB array types and
+/// classes).
 const MX_CELL_CLASS: u32 = 1;
 const MX_CHAR_CLASS: u32 = 4;
 const MX_DOUBLE_CLASS: u32 = 6;
@@ -58,8 +59,8 @@ fn tag(out: &mut Vec<u8>, ty: u32, n: usize) {
     out.extend_from_slice(&(n as u32).to_le_bytes());
 }
 
-/// The subelements every array starts with (spec: "Numeric and Character Arrays", Table
-/// 1-2): array flags (miUINT32 ×2: class in the low byte, no complex/global/logical flag
+/// The subelements every array starts with (spec: "Numeric Array and Character Array Data
+/// Element Formats"): array flags (miUINT32 ×2: class in the low byte, no complex/global/logical flag
 /// bits; nzmax unused), dimensions (miINT32 ×2) and the name (miINT8; empty for a cell's
 /// elements).
 fn array_head(out: &mut Vec<u8>, class: u32, rows: usize, cols: usize, name: &str) {
@@ -77,7 +78,8 @@ fn array_head(out: &mut Vec<u8>, class: u32, rows: usize, cols: usize, name: &st
 /// count of an element uint32 (doubles: 8 bytes a row).
 pub const MAX_ROWS: usize = (u32::MAX as usize - 256) / 8;
 
-/// An N×1 double array named `name` (spec: "Numeric and Character Arrays": flags, dims,
+/// An N×1 double array named `name` (spec: "Numeric Array and Character Array Data Element
+/// Formats": flags, dims,
 /// name, then the real part as miDOUBLE in column-major order).
 pub fn write_doubles(out: &mut impl Write, name: &str, v: &[f64]) -> std::io::Result<()> {
     let mut head = Vec::with_capacity(64 + name.len());
@@ -100,8 +102,8 @@ pub fn write_doubles(out: &mut impl Write, name: &str, v: &[f64]) -> std::io::Re
 }
 
 /// A 1×len char array, or 0×0 for an empty string, with an empty name: one element of a
-/// cell array. The text is miUTF8 (spec: Table 1-1, "Unicode UTF-8 Encoded Character
-/// Data"), what SciPy's `savemat` writes and MATLAB reads; `len` counts Unicode scalar
+/// cell array. The text is miUTF8 (spec: "Data Element Format", type 16, Unicode UTF-8
+/// encoded character data), what SciPy's `savemat` writes and MATLAB reads; `len` counts Unicode scalar
 /// values (SciPy's rule; MATLAB counts UTF-16 units, which differs only outside the BMP).
 /// Not miUINT16: SciPy's `loadmat` decodes that with the system codec by default and
 /// mangles any non-ASCII text.
@@ -114,13 +116,17 @@ fn char_row(out: &mut Vec<u8>, s: &str) {
     element(out, MI_MATRIX, &body);
 }
 
-/// An N×1 cell array of char rows named `name` (spec: "Cell Arrays": flags, dims, name,
-/// then each cell as a miMATRIX element, in column-major order).
+/// An N×1 cell array of char rows named `name` (spec: the cell array data element format: flags,
+/// dims, name, then each cell as a miMATRIX element, in column-major order). Text too long
+/// for the uint32 byte count of one element is an error.
 pub fn write_strings(out: &mut impl Write, name: &str, v: &[String]) -> std::io::Result<()> {
     let mut body = Vec::new();
     array_head(&mut body, MX_CELL_CLASS, v.len(), 1, name);
     for s in v {
         char_row(&mut body, s);
+    }
+    if u32::try_from(body.len()).is_err() {
+        return Err(std::io::Error::other(format!("`{name}` holds more than 4 GiB of text")));
     }
     let mut outer = Vec::with_capacity(8);
     tag(&mut outer, MI_MATRIX, body.len());
