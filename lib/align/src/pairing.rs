@@ -18,7 +18,9 @@
 //! the same sums: `Σ‖g − R m‖² = Σ‖g‖² + Σ‖m‖² − 2 tr(Rᵀ M)`. The *residual ratio*
 //! `ρ = √(Σ‖g − R m‖² / ½(Σ‖g‖² + Σ‖m‖²))` is 0 for identical rates and about √2 for
 //! unrelated ones (at most 2); a wrong pairing is refused when `ρ > --max-residual`. Only
-//! moving frames enter ([`MOVING_RADPS`]). The norm correlation over those frames and the
+//! moving frames enter ([`MOVING_RADPS`]), and ρ leaves out the 2 % of them that agree worst
+//! ([`TRIM`], a second pass): 5 samples of a saturated gyroscope at 35 rad/s raised the
+//! untrimmed ρ of a right pairing to 0.91. The norm correlation over those frames and the
 //! angle of `R` are reported beside it.
 //!
 //! Memory: the overlap is read in chunks ([`CHUNK`] frames) and only the sums are kept.
@@ -54,9 +56,11 @@ pub struct Pairing {
     pub frames: usize,
     /// Pearson correlation of the two rate norms over those frames.
     pub norm_correlation: f64,
-    /// ρ = √(Σ‖g − R m‖² / ½(Σ‖g‖² + Σ‖m‖²)) with the fitted rotation `R`.
+    /// ρ = √(Σ‖g − R m‖² / ½(Σ‖g‖² + Σ‖m‖²)) with the fitted rotation `R`, over the moving
+    /// frames but the 2 % with the largest residual ratio of their own ([`TRIM`]).
     pub residual_ratio: f64,
-    /// The same with `R` the identity (the cluster assumed parallel to the sensor).
+    /// ρ with `R` the identity (the cluster assumed parallel to the sensor), over every
+    /// moving frame.
     pub residual_ratio_identity: f64,
     /// Fitted IMU-to-cluster rotation as a quaternion `[w, x, y, z]` (cluster-frame
     /// vectors into the sensor frame, `g ≈ R m`), and its angle, degrees.
@@ -131,16 +135,22 @@ impl Sums {
     }
 }
 
-/// The evidence over every mocap frame that the IMU, mapped through `mapping`, covers.
-pub(crate) fn measure(
+/// Share of the moving frames with the largest residuals left out of ρ (a saturated burst
+/// or a glitch of a few samples must not decide a whole recording).
+pub const TRIM: f64 = 0.02;
+/// Bins of the per-frame ratio `‖g − R m‖² / ½(‖g‖² + ‖m‖²)`, which lies in [0, 4].
+const BINS: usize = 400;
+
+/// Calls `f(g, m)` for every moving frame the IMU, mapped through `mapping`, covers.
+fn for_each_pair(
     data: &dyn ClockData,
     mocap: &Mocap,
     lowpass: Option<&Lowpass>,
     mapping: Mapping,
-) -> Result<Pairing> {
+    mut f: impl FnMut([f64; 3], [f64; 3]),
+) -> Result<()> {
     let (ti0, ti1) = data.imu_span();
     let (lo, hi) = (mapping.to_mocap(ti0), mapping.to_mocap(ti1));
-    let mut sums = Sums::default();
     let mut i0 = 0;
     while i0 < mocap.n {
         let i1 = (i0 + CHUNK).min(mocap.n);
@@ -157,20 +167,87 @@ pub(crate) fn measure(
                 }
             }
         }
-        for ((tk, f), gk) in t.iter().zip(&frames).zip(&g) {
+        for ((tk, fr), gk) in t.iter().zip(&frames).zip(&g) {
             if *tk < lo || *tk > hi {
                 continue;
             }
-            if let Some(m) = f.gyr
+            if let Some(m) = fr.gyr
                 && m.iter().chain(gk).all(|x| x.is_finite())
                 && super::angvel::norm3(m).max(super::angvel::norm3(*gk)) >= MOVING_RADPS
             {
-                sums.add(*gk, m);
+                f(*gk, m);
             }
         }
         i0 = i1;
     }
-    Ok(sums.finish())
+    Ok(())
+}
+
+/// ρ without the [`TRIM`] share of frames whose own ratio is largest: per-bin sums of the
+/// residual and the scale, the top bins dropped until that share is gone (bounded memory).
+#[derive(Default)]
+struct Trimmed {
+    n: Vec<usize>,
+    e: Vec<f64>,
+    s: Vec<f64>,
+}
+
+impl Trimmed {
+    fn add(&mut self, e: f64, s: f64) {
+        if self.n.is_empty() {
+            *self = Trimmed { n: vec![0; BINS], e: vec![0.0; BINS], s: vec![0.0; BINS] };
+        }
+        let r = if s > 0.0 { e / s } else { 0.0 };
+        let k = ((r / 4.0 * BINS as f64) as usize).min(BINS - 1);
+        self.n[k] += 1;
+        self.e[k] += e;
+        self.s[k] += s;
+    }
+
+    fn ratio(&self, total: usize) -> Option<f64> {
+        let mut drop = (TRIM * total as f64).floor() as usize;
+        let (mut e, mut s) = (0.0, 0.0);
+        for k in (0..self.n.len()).rev() {
+            if drop >= self.n[k] {
+                drop -= self.n[k];
+                continue;
+            }
+            // Part of a bin: keep its share (the bin is narrow: 0.01 in the ratio).
+            let keep = (self.n[k] - drop) as f64 / self.n[k] as f64;
+            drop = 0;
+            e += keep * self.e[k];
+            s += keep * self.s[k];
+        }
+        (s > 0.0).then(|| (e / s).sqrt())
+    }
+}
+
+/// The evidence over every mocap frame that the IMU, mapped through `mapping`, covers: the
+/// rotation from one pass over the frames, the trimmed ρ from a second.
+pub(crate) fn measure(
+    data: &dyn ClockData,
+    mocap: &Mocap,
+    lowpass: Option<&Lowpass>,
+    mapping: Mapping,
+) -> Result<Pairing> {
+    let mut sums = Sums::default();
+    for_each_pair(data, mocap, lowpass, mapping, |g, m| sums.add(g, m))?;
+    let mut p = sums.finish();
+    let r = quat_matrix(p.cluster_to_sensor_q);
+    let mut tr = Trimmed::default();
+    for_each_pair(data, mocap, lowpass, mapping, |g, m| {
+        let (gv, mv) = (Vector3::from(g), Vector3::from(m));
+        tr.add((gv - r * mv).norm_squared(), 0.5 * (gv.norm_squared() + mv.norm_squared()));
+    })?;
+    if let Some(rho) = tr.ratio(p.frames) {
+        p.residual_ratio = rho;
+    }
+    Ok(p)
+}
+
+fn quat_matrix(q: [f64; 4]) -> Matrix3<f64> {
+    let u = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+    *u.to_rotation_matrix().matrix()
 }
 
 /// Refuse a pairing whose rates do not agree (`max_residual` = ρ bound; infinite = never).
@@ -248,6 +325,24 @@ mod tests {
         assert!(p.residual_ratio > 0.9, "{p:?}");
         assert!(check(&p, DEFAULT_MAX_RESIDUAL).is_err());
         assert!(check(&p, f64::INFINITY).is_ok());
+    }
+
+    #[test]
+    fn a_short_glitch_is_trimmed_away() {
+        // 1000 agreeing frames and 10 (1 %) with a 35 rad/s spike the mocap does not see.
+        let mut t = Trimmed::default();
+        let mut total = 0;
+        for k in 0..1010 {
+            let m = Vector3::from(signal(k, 0.0));
+            let g = if k % 101 == 0 { m + Vector3::new(0.0, 0.0, 35.0) } else { m * 1.01 };
+            t.add((g - m).norm_squared(), 0.5 * (g.norm_squared() + m.norm_squared()));
+            total += 1;
+        }
+        let rho = t.ratio(total).unwrap();
+        assert!(rho < 0.02, "{rho}");
+        // Without trimming the spikes decide: ρ far above the default bound.
+        let (e, s): (f64, f64) = (t.e.iter().sum(), t.s.iter().sum());
+        assert!((e / s).sqrt() > DEFAULT_MAX_RESIDUAL, "{}", (e / s).sqrt());
     }
 
     #[test]

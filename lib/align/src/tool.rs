@@ -106,10 +106,15 @@ fn read_imu<R: BufRead>(imu: &mut Reader<R>, reread: Option<&Path>) -> Result<Pa
     let (mut t_first, mut t_last) = (f64::NAN, f64::NAN);
     let mut lines = LineMap::default();
     while let Some(rec) = imu.next_record()? {
-        let gy = match rec.raw(schema::GYR).and_then(vec3_text) {
+        let mut gy = match rec.raw(schema::GYR).and_then(vec3_text) {
             Some(v) => v,
             None => rec.vec3(schema::GYR).map_err(|m| imu.err(m))?,
         };
+        // A saturated sample (`sat: true`, imu-calibrate apply) does not measure the rate:
+        // the clock search and the pairing check skip it (pass 2 still writes it as it is).
+        if rec.raw(schema::SAT) == Some("true") {
+            gy = [f64::NAN; 3];
+        }
         let t = rec.f64(schema::T).map_err(|m| imu.err(m))?;
         if g.is_empty() {
             t_first = t;
