@@ -328,7 +328,7 @@ fn join(out: &mut Vec<Interval>, m: Interval) {
 }
 
 /// The median of `c` (mean of the two middle values for an even count; 0 when empty).
-fn median_of(c: &mut [f64]) -> f64 {
+pub(crate) fn median_of(c: &mut [f64]) -> f64 {
     c.sort_by(f64::total_cmp);
     let h = c.len() / 2;
     match c.len() {
@@ -339,7 +339,7 @@ fn median_of(c: &mut [f64]) -> f64 {
 }
 
 /// ‖x − b‖ (rad/s).
-fn dev(x: &[f64; 3], b: &[f64; 3]) -> f64 {
+pub(crate) fn dev(x: &[f64; 3], b: &[f64; 3]) -> f64 {
     let (p, q, r) = (x[0] - b[0], x[1] - b[1], x[2] - b[2]);
     ((p * p + q * q) + r * r).sqrt()
 }

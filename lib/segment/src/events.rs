@@ -71,6 +71,28 @@ fn rel_rms(x: &[f64], r: &[f64]) -> f64 {
     if scale > 0.0 { rms / scale } else { rms }
 }
 
+/// Which phase (1–4) three phases found in time order most likely miss: the one whose
+/// removal from the reference leaves durations and heights closest to the three's (the
+/// d and h terms of [`cost`]; the gaps are left out, a missed phase changes them). Used by
+/// the hold search (`--phase4-search`), which only looks after a third phase when the
+/// missing one is the fourth.
+pub fn missing_phase(p: [&PhaseFeat; 3], r: &Reference) -> usize {
+    let d = p.map(|f| f.dur());
+    let h = p.map(|f| f.height);
+    let mut best = (f64::INFINITY, 4);
+    for miss in 0..4 {
+        let keep: Vec<usize> = (0..4).filter(|&j| j != miss).collect();
+        let rd: Vec<f64> = keep.iter().map(|&j| r.duration_s[j]).collect();
+        let rh: Vec<f64> = keep.iter().map(|&j| r.height[j]).collect();
+        let c = rel_rms(&d, &rd) + rel_rms(&h, &rh);
+        // Ties keep the later (phase 4, the one measured to go missing).
+        if c <= best.0 {
+            best = (c, miss + 1);
+        }
+    }
+    best.1
+}
+
 /// Cost of four phases (in time order) against the reference.
 pub fn cost(p: [&PhaseFeat; 4], r: &Reference) -> f64 {
     let d = p.map(|f| f.dur());

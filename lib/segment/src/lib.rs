@@ -15,6 +15,7 @@
 pub mod dynamos;
 pub mod edges;
 pub mod events;
+pub mod hold_search;
 pub mod otsu;
 pub mod postprocess;
 pub mod series;
@@ -59,6 +60,12 @@ pub struct Params {
     /// the report only when off).
     #[serde(skip_serializing_if = "is_true")]
     pub postprocess: bool,
+    /// Search the hold after the third phase of a task that has only three for a fourth
+    /// phase, detected at this multiple of the de-biased noise floor ([`hold_search`],
+    /// `--phase4-search K`; an addition, needs `edges` with `bias`; `None` = off, and not in
+    /// the report).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phase4_search: Option<f64>,
 }
 
 impl Default for Params {
@@ -73,6 +80,7 @@ impl Default for Params {
             refine: None,
             edges: None,
             postprocess: true,
+            phase4_search: None,
         }
     }
 }
@@ -104,6 +112,16 @@ impl Params {
                 return Err(Error::usage(format!("--edge-cutoff must be positive, got {}", e.cutoff_hz)));
             }
         }
+        if let Some(k) = p.phase4_search {
+            if !(k.is_finite() && k > 0.0) {
+                return Err(Error::usage(format!("--phase4-search must be positive, got {k}")));
+            }
+            if p.edges.as_ref().is_none_or(|e| e.bias.is_none()) {
+                return Err(Error::usage(
+                    "--phase4-search needs --rest-edges K --rest-bias (its noise floor)",
+                ));
+            }
+        }
         if p.tasks == Some(0) {
             return Err(Error::usage("--tasks must be at least 1"));
         }
@@ -133,6 +151,8 @@ pub struct TaskSeg {
     /// Event-correction cost of the kept subset (only when more than four were found and a
     /// reference existed).
     pub cost: Option<f64>,
+    /// The phase (1-based) that the hold search added (`--phase4-search`), if any.
+    pub searched: Option<usize>,
 }
 
 /// The whole result for one recording.
@@ -155,6 +175,9 @@ pub struct Segmentation {
     pub region: Interval,
     /// A burst at either end that the task split found not to be a task.
     pub excluded: Option<Interval>,
+    /// With `--tasks 1`: the groups of movement that look like several tasks
+    /// ([`tasks::several_tasks`]); empty otherwise.
+    pub several: Vec<Interval>,
 }
 
 /// Per-sample labels (see `docs/schema.md`).
@@ -277,9 +300,11 @@ pub fn segment_series_edges<O: Series + ?Sized, E: Series + ?Sized, T: Series + 
     let mut region = Interval::new(0, n - 1);
     let mut excluded = None;
     let mut spans = Vec::new();
+    let mut several = Vec::new();
     if let Some(k) = p.tasks {
         let first = tasks::split_tasks(omega, k, p.task_frac)?;
         spans = first.tasks;
+        several = first.several;
         if let (Some(ex), Some(a), Some(b)) = (first.excluded, spans.first(), spans.last()) {
             region = if ex.off < a.on {
                 Interval::new(ex.off + (a.on - ex.off) / 2, n - 1)
@@ -300,6 +325,7 @@ pub fn segment_series_edges<O: Series + ?Sized, E: Series + ?Sized, T: Series + 
     let threshold = p.threshold.value(&window(omega, region))?;
     let raw = dynamos::runs_above(omega, threshold)?;
     let (ins, outs): (Vec<Interval>, Vec<Interval>) = raw.iter().partition(|m| inside(m));
+    let mut noise_floor = None;
     let ins = match (&p.edges, omega_e) {
         (Some(e @ edges::Edges { bias: Some(b), .. }), Some(axes)) => {
             if axes.len() != 3 * n {
@@ -308,7 +334,8 @@ pub fn segment_series_edges<O: Series + ?Sized, E: Series + ?Sized, T: Series + 
             // Rest edges on ‖ω_f − b‖, b the residual bias of the neighbouring rests.
             let (m, floor) =
                 edges::widen_debiased(&ins, axes, fs_hz, region.on, region.off + 1, e.factor, omega_max, *b)?;
-            floor.ok_or_else(|| Error::data("no sample at rest: no rest floor for --rest-bias"))?;
+            noise_floor =
+                Some(floor.ok_or_else(|| Error::data("no sample at rest: no rest floor for --rest-bias"))?);
             m
         }
         (Some(e), Some(oe)) => {
@@ -349,11 +376,12 @@ pub fn segment_series_edges<O: Series + ?Sized, E: Series + ?Sized, T: Series + 
         reference: None,
         region,
         excluded,
+        several,
     };
     if p.tasks.is_some() {
         let mut ts: Vec<TaskSeg> = spans
             .iter()
-            .map(|&span| TaskSeg { span, movements: vec![], phases: vec![], cost: None })
+            .map(|&span| TaskSeg { span, movements: vec![], phases: vec![], cost: None, searched: None })
             .collect();
         for (i, m) in seg.post.intervals.iter().enumerate().filter(|(_, m)| inside(m)) {
             let mid = (m.on + m.off) / 2;
@@ -378,10 +406,77 @@ pub fn segment_series_edges<O: Series + ?Sized, E: Series + ?Sized, T: Series + 
                 task.phases = task.movements.clone();
             }
         }
+        if let (Some(k), Some(e), Some(f), Some(axes)) = (p.phase4_search, &p.edges, noise_floor, omega_e) {
+            let s = hold_search::Search {
+                detect: k * f,
+                edge: edges::level(e.factor, f, omega_max),
+                guard: e.bias.map_or(0, |b| (b.guard_s * fs_hz).round().max(0.0) as usize),
+            };
+            add_fourth_phases(&mut seg, &mut ts, omega, axes, t, reference.as_ref(), &s)?;
+        }
         seg.tasks = Some(ts);
         seg.reference = reference;
     }
     Ok(seg)
+}
+
+/// `--phase4-search`: each task with exactly three movements (all kept) that miss their
+/// fourth (by the reference, when there is one) gets the fourth
+/// that [`hold_search::find_fourth`] finds in the hold after its third, inserted into the
+/// movements (every later index moves up by one) with its peak of Ω as its height. The
+/// event reference is the one of the tasks found with four before the search.
+#[allow(clippy::too_many_arguments)]
+fn add_fourth_phases<O: Series + ?Sized, A: Series + ?Sized, T: Series + ?Sized>(
+    seg: &mut Segmentation,
+    ts: &mut [TaskSeg],
+    omega: &O,
+    axes: &A,
+    t: &T,
+    reference: Option<&Reference>,
+    s: &hold_search::Search,
+) -> Result<()> {
+    for ti in 0..ts.len() {
+        if ts[ti].phases.len() != 3 || ts[ti].movements.len() != 3 {
+            continue;
+        }
+        if let Some(r) = reference {
+            let f = [
+                seg.feat(t, ts[ti].phases[0])?,
+                seg.feat(t, ts[ti].phases[1])?,
+                seg.feat(t, ts[ti].phases[2])?,
+            ];
+            if events::missing_phase([&f[0], &f[1], &f[2]], r) != 4 {
+                continue;
+            }
+        }
+        let ints = &seg.post.intervals;
+        let p = [ints[ts[ti].phases[0]], ints[ts[ti].phases[1]], ints[ts[ti].phases[2]]];
+        // Activity of the task split (10 % of max Ω) more than half a hold before the first
+        // phase found: the missed phase is the first, not the fourth.
+        let hmin = (p[1].on.saturating_sub(p[0].off)).min(p[2].on.saturating_sub(p[1].off));
+        if ts[ti].span.on + hmin / 2 < p[0].on {
+            continue;
+        }
+        // Up to the next movement of any kind (the next task's, or one outside the region),
+        // and never past the region.
+        let next = ints.iter().filter(|m| m.on > p[2].off).map(|m| m.on).min().unwrap_or(seg.n);
+        let limit = next.min(seg.region.off + 1);
+        let Some(m) = hold_search::find_fourth(&p, limit, axes, s)? else { continue };
+        let pos = ints.partition_point(|x| (x.on, x.off) < (m.on, m.off));
+        seg.post.intervals.insert(pos, m);
+        seg.heights.insert(pos, dynamos::max_of(omega, m.on, m.off + 1)?);
+        for task in ts.iter_mut() {
+            for i in task.movements.iter_mut().chain(task.phases.iter_mut()) {
+                if *i >= pos {
+                    *i += 1;
+                }
+            }
+        }
+        ts[ti].movements.push(pos);
+        ts[ti].phases.push(pos);
+        ts[ti].searched = Some(4);
+    }
+    Ok(())
 }
 
 /// Samples `r.on..=r.off` of `x`.
@@ -638,5 +733,103 @@ mod rest_bias_tests {
         for (&(on, off), (a, z)) in got.iter().zip([(5.0, 8.6), (12.6, 13.6)]) {
             assert!((on - a).abs() < 0.1 && (off - z).abs() < 0.1, "{got:?}");
         }
+    }
+}
+
+#[cfg(test)]
+mod hold_search_tests {
+    use super::*;
+
+    /// Minimum-jerk angular velocity (as in `rest_bias_tests`): Θ/T · 30 τ² (1 − τ)², exactly
+    /// 0 outside [t0, t0 + T].
+    fn mj(t: f64, t0: f64, dur: f64, theta: f64) -> f64 {
+        let u = (t - t0) / dur;
+        if (0.0..=1.0).contains(&u) { theta / dur * 30.0 * u * u * (1.0 - u) * (1.0 - u) } else { 0.0 }
+    }
+
+    /// Two tasks at 100 Hz on a residual bias b = (0.014, −0.001, 0) rad/s with ±5e-4 rad/s
+    /// uniform noise: three strong phases (Θ = 1.5 rad, T = 1.5 s, peak 1.875 rad/s) 4 s apart,
+    /// then in task 1 a weak phase 4 (Θ = 0.05 rad, T = 1.5 s: peak 0.0625 rad/s, below the
+    /// 0.11 rad/s of 0.06 × max Ω before the 1.5 Hz filter lowers both) after a 4.2 s
+    /// hold; in task 2 none. In the 10 s rests a tilt-settling turn (Θ = 0.07 rad over 2 s,
+    /// peak 0.066 rad/s: the simulator's `session.settle`) 4 s after the task's end, and a
+    /// 0.1 s twitch (peak 0.02 rad/s) in task 2's hold after its third phase.
+    fn recording() -> (Vec<f64>, Vec<[f64; 3]>, [f64; 2]) {
+        let fs = 100.0;
+        let b = [0.014, -0.001, 0.0];
+        let mut seed = 4242u64;
+        let mut noise = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
+        };
+        // Task 1: phases at 5, 10.5, 16 s (1.5 s each, 4 s holds); weak phase 4 at 21.7 s
+        // (ends 23.2). Settle at 27.2 s. Task 2 from 33.2 s: 33.2, 38.7, 44.2 (ends 45.7);
+        // twitch at 47.5 s; settle at 45.7 + 4 + 1.5 + 4 = 55.2 s; end at 65 s.
+        let strong = [5.0, 10.5, 16.0, 33.2, 38.7, 44.2];
+        let weak4 = [21.7, 23.2];
+        let t: Vec<f64> = (0..6500).map(|i| i as f64 / fs).collect();
+        let g = t
+            .iter()
+            .map(|&ti| {
+                let w: f64 = strong.iter().map(|&s| mj(ti, s, 1.5, 1.5)).sum::<f64>()
+                    + mj(ti, weak4[0], 1.5, 0.05)
+                    + mj(ti, 47.5, 0.1, 0.02 * 0.1 / 1.875);
+                // The settles turn about y (a tilt).
+                let settle = mj(ti, 27.2, 2.0, 0.07) + mj(ti, 55.2, 2.0, 0.07);
+                [b[0] + noise(), b[1] + settle + noise(), b[2] + w + noise()]
+            })
+            .collect();
+        (t, g, weak4)
+    }
+
+    fn params(search: Option<f64>) -> Params {
+        Params {
+            tasks: Some(2),
+            threshold: Threshold::Fixed { factor: 0.06 },
+            postprocess: false,
+            edges: Some(edges::Edges { factor: 2.0, cutoff_hz: 6.0, bias: Some(edges::RestBias::default()) }),
+            phase4_search: search,
+            ..Params::default()
+        }
+    }
+
+    #[test]
+    fn a_weak_fourth_phase_is_found_in_the_hold_and_none_where_there_is_none() {
+        let (t, g, weak4) = recording();
+        let without = segment(&t, &g, &params(None)).unwrap();
+        let tw = without.tasks.as_ref().unwrap();
+        // Without the search: the weak phase and the settles are not detected; 3 + 3 phases.
+        let spans =
+            |s: &Segmentation| s.post.intervals.iter().map(|m| (t[m.on], t[m.off])).collect::<Vec<_>>();
+        assert_eq!(without.post.intervals.len(), 6, "{:?}", spans(&without));
+        assert_eq!((tw[0].phases.len(), tw[1].phases.len()), (3, 3));
+        let with = segment(&t, &g, &params(Some(10.0))).unwrap();
+        let ts = with.tasks.as_ref().unwrap();
+        assert_eq!(with.post.intervals.len(), 7);
+        assert_eq!((ts[0].phases.len(), ts[1].phases.len()), (4, 3), "task 2 has no fourth movement");
+        assert_eq!((ts[0].searched, ts[1].searched), (Some(4), None));
+        let m = with.post.intervals[ts[0].phases[3]];
+        let (on, off) = (t[m.on], t[m.off]);
+        // The edge level 2 f (f ≈ 4e-4 rad/s, the noise of ‖ω_f − b‖ at 6 Hz) is reached
+        // where Θ/T · 30 τ² (1 − τ)² = 8e-4: τ ≈ 0.029, 44 ms after the onset (and before the
+        // offset); the 6 Hz filter spreads it by tens of ms: within 80 ms of the true bounds.
+        assert!((on - weak4[0]).abs() < 0.08 && (off - weak4[1]).abs() < 0.08, "found [{on}, {off}]");
+        // The other movements are unchanged, indices shifted past the insertion.
+        let mut others = with.post.intervals.clone();
+        others.remove(ts[0].phases[3]);
+        assert_eq!(others, without.post.intervals);
+        assert_eq!(ts[1].phases, vec![4, 5, 6]);
+        assert_eq!(with.heights.len(), 7);
+        assert!(with.heights[3] < with.threshold, "{}", with.heights[3]);
+        // Labels: the found phase is phase 4 of task 1, moving.
+        let l = with.labels()[((weak4[0] + 0.75) * 100.0) as usize];
+        assert_eq!(l, Label { movement: Some(4), task: Some(1), phase: Some(4) });
+        // A detection level at the weak phase's own size finds nothing.
+        let high = segment(&t, &g, &params(Some(1000.0))).unwrap();
+        assert_eq!(high.post.intervals, without.post.intervals);
+        // Without --rest-bias the option is a usage error.
+        let mut bad = params(Some(10.0));
+        bad.edges.as_mut().unwrap().bias = None;
+        assert!(segment(&t, &g, &bad).unwrap_err().to_string().contains("--rest-bias"));
     }
 }

@@ -23,6 +23,45 @@ pub struct TaskSplit {
     /// A burst of movement before the first or after the last task that is not a task
     /// (e.g. the clock-alignment wave of the r2g protocol), when one was found.
     pub excluded: Option<Interval>,
+    /// With K = 1: the groups of movement that look like several tasks ([`several_tasks`]),
+    /// empty otherwise.
+    pub several: Vec<Interval>,
+}
+
+/// The jump between the gaps cut as rests between tasks and the longest gap left:
+/// [`several_tasks`] needs the shortest cut at least this many times the longest uncut
+/// (the protocol's rests, 8–12 s, are twice its holds, ≈ 4 s: thesis §3.2.1).
+pub const REST_JUMP: f64 = 1.5;
+/// A gap inside a group counts as a hold between phases when it is at least this fraction
+/// of the shortest cut rest (not the dip inside one phase).
+pub const HOLD_OF_REST: f64 = 0.25;
+
+/// Does a recording asked to hold one task hold several? Its active runs (10 % of max Ω)
+/// are grouped by cutting the c longest gaps, for each c whose shortest cut is at least
+/// [`REST_JUMP`] × the longest gap not cut; when at least two of the groups each contain two
+/// or more holds (gaps of at least [`HOLD_OF_REST`] × the shortest cut), the groups are
+/// returned. One task has three holds (§3.2.1), so however it is cut two groups of two
+/// holds need four; a short burst such as the alignment wave contains no hold. Empty when the
+/// recording looks like one task.
+pub fn several_tasks(active: &[Interval]) -> Vec<Interval> {
+    let gaps: Vec<(usize, usize)> = active.windows(2).map(|w| (w[0].off + 1, w[1].on - 1)).collect();
+    let len = |g: &(usize, usize)| (g.1 + 1 - g.0) as f64;
+    let mut sorted: Vec<f64> = gaps.iter().map(len).collect();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    for c in 1..sorted.len() {
+        if sorted[c - 1] < REST_JUMP * sorted[c] {
+            continue;
+        }
+        let (g, cut) = groups(active, &gaps, c);
+        let min_cut = cut.iter().map(len).fold(f64::INFINITY, f64::min);
+        let holds_in = |x: &Interval| {
+            gaps.iter().filter(|q| q.0 > x.on && q.1 < x.off && len(q) >= HOLD_OF_REST * min_cut).count()
+        };
+        if g.iter().filter(|x| holds_in(x) >= 2).count() >= 2 {
+            return g;
+        }
+    }
+    Vec::new()
 }
 
 /// Groups of active runs when cutting at the `c` longest gaps: (first, last) sample of
@@ -94,7 +133,7 @@ pub fn split_tasks<S: Series + ?Sized>(omega: &S, k: usize, frac: f64) -> Result
         let glen = |c: &(usize, usize)| (c.1 - c.0 + 1) as f64;
         let short = |x: &Interval, c: &(usize, usize)| len(x) < 0.5 * med_span && glen(c) >= 0.5 * med_gap;
         let (Some(&f), Some(&l), Some(cf), Some(cl)) = (g.first(), g.last(), cut.first(), cut.last()) else {
-            return Ok(TaskSplit { tasks: base, excluded: None });
+            return Ok(TaskSplit { tasks: base, excluded: None, several: vec![] });
         };
         let first_ok = short(&f, cf);
         let last_ok = short(&l, cl);
@@ -107,10 +146,11 @@ pub fn split_tasks<S: Series + ?Sized>(omega: &S, k: usize, frac: f64) -> Result
         if let Some(df) = drop_first {
             let mut tasks = g;
             let excluded = if df { tasks.remove(0) } else { tasks.pop().unwrap_or(l) };
-            return Ok(TaskSplit { tasks, excluded: Some(excluded) });
+            return Ok(TaskSplit { tasks, excluded: Some(excluded), several: vec![] });
         }
     }
-    Ok(TaskSplit { tasks: base, excluded: None })
+    let several = if k == 1 { several_tasks(&active) } else { vec![] };
+    Ok(TaskSplit { tasks: base, excluded: None, several })
 }
 
 #[cfg(test)]
@@ -180,5 +220,60 @@ mod tests {
         let s = split_tasks(&x[..], 2, 0.1).unwrap();
         assert_eq!(s.tasks, vec![Interval::new(13, 26), Interval::new(37, 50)]);
         assert_eq!(s.excluded, None);
+    }
+
+    /// Active runs (inclusive sample spans) of `tasks` tasks at 10 Hz: each task four 15-
+    /// sample phases with `hold` samples between them (the second phase with a 2-sample dip
+    /// in its middle), `rest` samples between tasks; a 30-sample wave of 8 bursts 1 sample
+    /// apart first when `wave`.
+    fn runs(tasks: usize, hold: usize, rest: usize, wave: bool) -> Vec<Interval> {
+        let mut out = Vec::new();
+        let mut at = 10;
+        if wave {
+            for _ in 0..8 {
+                out.push(Interval::new(at, at + 2));
+                at += 4;
+            }
+            at += 80;
+        }
+        for _ in 0..tasks {
+            for ph in 0..4 {
+                if ph == 1 {
+                    out.push(Interval::new(at, at + 6));
+                    out.push(Interval::new(at + 9, at + 14));
+                } else {
+                    out.push(Interval::new(at, at + 14));
+                }
+                at += 15 + hold;
+            }
+            at += rest - hold;
+        }
+        out
+    }
+
+    #[test]
+    fn several_tasks_in_a_recording_asked_for_one() {
+        // One task with 4 s holds, or 1 s holds, or 1 s holds after the wave (8 s away):
+        // one task (the wave has no hold inside).
+        assert!(several_tasks(&runs(1, 40, 0, false)).is_empty());
+        assert!(several_tasks(&runs(1, 10, 0, false)).is_empty());
+        assert!(several_tasks(&runs(1, 40, 0, true)).is_empty());
+        // One task whose holds differ (3.5 and 5.3 s: the longest 1.5 × the next): cut there,
+        // the groups hold 1 and 1 holds, or 2 and 0: still one task.
+        let mut r = runs(1, 35, 0, false);
+        for m in &mut r[4..] {
+            *m = Interval::new(m.on + 18, m.off + 18);
+        }
+        assert!(several_tasks(&r).is_empty());
+        // Two and three tasks, 4 s holds, 8 s rests (8 / 4 = 2 ≥ 1.5): the tasks.
+        let g = several_tasks(&runs(2, 40, 80, false));
+        assert_eq!(g.len(), 2, "{g:?}");
+        assert_eq!(several_tasks(&runs(3, 40, 80, true)).len(), 4, "the wave, then three tasks");
+        // Rests only 1.25 × the holds: not clearly several.
+        assert!(several_tasks(&runs(2, 40, 50, false)).is_empty());
+        // Two tasks whose phase 4 is not active (three phases, two holds each): still two.
+        let r: Vec<Interval> =
+            runs(2, 40, 80, false).into_iter().enumerate().filter(|(i, _)| i % 5 != 4).map(|x| x.1).collect();
+        assert_eq!(several_tasks(&r).len(), 2);
     }
 }

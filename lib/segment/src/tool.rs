@@ -76,6 +76,7 @@ pub fn suspect_tasks(spans: &[usize], fs_hz: f64) -> Vec<SuspectTask> {
             kind,
             span_s: n as f64 / fs_hz,
             median_other_span_s: med / fs_hz,
+            groups_s: None,
         });
     }
     out
@@ -90,8 +91,41 @@ pub fn run(input: Option<&Path>, opts: &Options, warn: &mut dyn FnMut(&str)) -> 
     let seg = rec.segment(&opts.params).map_err(|e| e.in_input(rec.name.clone()))?;
     let spans: Vec<usize> =
         seg.tasks.iter().flatten().map(|t| t.span.off.saturating_sub(t.span.on) + 1).collect();
-    let suspects = suspect_tasks(&spans, seg.fs_hz);
-    if !suspects.is_empty() {
+    let mut suspects = suspect_tasks(&spans, seg.fs_hz);
+    if !seg.several.is_empty() {
+        // --tasks 1 on a recording whose movements fall into groups with holds inside,
+        // separated by longer rests: several tasks.
+        let t = &rec.t;
+        let groups =
+            seg.several.iter().map(|g| Ok([t.get(g.on)?, t.get(g.off)?])).collect::<Result<Vec<_>>>()?;
+        let mut lens: Vec<usize> = seg.several.iter().map(|g| g.off + 1 - g.on).collect();
+        let med = imutraj_math::median::matlab_counts(&mut lens).unwrap_or(0.0);
+        let rests: Vec<f64> = groups.windows(2).map(|w| w[1][0] - w[0][1]).collect();
+        let min_rest = rests.iter().copied().fold(f64::INFINITY, f64::min);
+        let msg = format!(
+            "--tasks 1, but the movements fall into {} groups with holds between their phases, separated by \
+             rests of {:.1} s or more (≥ {} × every gap inside a group), as several tasks would: groups at {}",
+            groups.len(),
+            min_rest,
+            super::tasks::REST_JUMP,
+            groups.iter().map(|g| format!("{:.1}–{:.1} s", g[0], g[1])).collect::<Vec<_>>().join(", ")
+        );
+        if !opts.force_tasks {
+            return Err(Error::data_in(
+                rec.name.clone(),
+                format!("{msg}; check --tasks, or pass --force-tasks to label one task anyway"),
+            ));
+        }
+        warn(&format!("{}: {msg} (--force-tasks: labelled anyway, `suspect_tasks` in the report)", rec.name));
+        suspects.push(SuspectTask {
+            task: 1,
+            kind: "several_tasks",
+            span_s: spans.first().map_or(0.0, |&n| n as f64 / seg.fs_hz),
+            median_other_span_s: med / seg.fs_hz,
+            groups_s: Some(groups),
+        });
+    }
+    if !suspects.is_empty() && seg.several.is_empty() {
         let what = suspects
             .iter()
             .map(|s| {

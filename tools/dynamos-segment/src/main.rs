@@ -63,6 +63,12 @@ struct Args {
     /// Low-pass cut-off of the Ω that --rest-edges reads, Hz.
     #[arg(long, value_name = "HZ", default_value_t = 5.0)]
     edge_cutoff: f64,
+    /// With --rest-bias: when a task has only three phases, search the hold after its third
+    /// for a fourth (the return of the hand, which can barely turn the forearm) detected at
+    /// K × the de-biased noise floor, its onset within 0.5–1.5 × the task's own holds and its
+    /// duration comparable with the task's phases (an addition, off by default; see docs).
+    #[arg(long, value_name = "K", requires = "rest_bias")]
+    phase4_search: Option<f64>,
     /// Skip DynAMoS's merge/split on the movement durations (on in the published method).
     #[arg(long)]
     no_postprocess: bool,
@@ -100,6 +106,7 @@ fn main() -> ExitCode {
                 bias: a.rest_bias.then(RestBias::default),
             }),
             postprocess: !a.no_postprocess,
+            phase4_search: a.phase4_search,
         },
         report: a.report,
         force_tasks: a.force_tasks,

@@ -106,6 +106,9 @@ pub struct TaskRow {
     pub event_cost: Option<f64>,
     /// Fewer than four phases.
     pub incomplete: bool,
+    /// The phase that `--phase4-search` found in the hold (absent without it or when none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub searched_phase: Option<usize>,
 }
 
 /// The report (its JSON keys are sorted when written, [`write_report`]).
@@ -148,6 +151,10 @@ pub struct SuspectTask {
     pub kind: &'static str,
     pub span_s: f64,
     pub median_other_span_s: f64,
+    /// With `--tasks 1`: the groups of movement, [first, last] active sample, s, that look
+    /// like several tasks (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub groups_s: Option<Vec<[f64; 2]>>,
 }
 
 fn span<T: Series + ?Sized>(t: &T, i: &Interval) -> Result<[f64; 2]> {
@@ -246,6 +253,7 @@ pub fn report(
                     phases,
                     dropped,
                     event_cost: task.cost,
+                    searched_phase: task.searched,
                 })
             })
             .collect::<Result<Vec<_>>>()
