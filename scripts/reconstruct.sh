@@ -22,8 +22,10 @@
 # pos_mj, pos_opt, pos_opt_rts, pos_opt_imutraj), scores.ndjson (per task, axis and method), table.md, one JSON report per stage
 # (calibrate, align, segment, orient, zupt, trajopt) and, with --figures, figures/*.svg.
 # --*-flags replace a stage's flags (word-split). Defaults: segment "--threshold fixed:0.06
-# --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess" (tuned on the chapter-3 tuning
-# participants ADL001/003/004 only, docs/dynamos-segment.md; "" runs DynAMoS as published), orient
+# --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess --phase4-search 10" (tuned on the
+# chapter-3 tuning participants ADL001/003/004 only; --phase4-search finds a fourth phase too weak
+# for the threshold in the hold after a task's third, docs/dynamos-segment.md §8; "" runs DynAMoS
+# as published), orient
 # "--method rest-anchored --acc-bias static" (the offline smoother anchored on the static
 # phases, with the accelerometer bias estimated from them, docs/orient.md;
 # "" runs the thesis's Madgwick filter), zupt "--method rts" (ZUPT with linear de-drift, plus the
@@ -38,7 +40,7 @@ figures=0
 label=""
 stage=all
 align_flags=""
-segment_flags="--threshold fixed:0.06 --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess"
+segment_flags="--threshold fixed:0.06 --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess --phase4-search 10"
 orient_flags="--method rest-anchored --acc-bias static"
 zupt_flags="--method rts"
 trajopt_flags=""
