@@ -29,9 +29,11 @@ pub struct TaskSplit {
 }
 
 /// The jump between the gaps cut as rests between tasks and the longest gap left:
-/// [`several_tasks`] needs the shortest cut at least this many times the longest uncut
-/// (the protocol's rests, 8–12 s, are twice its holds, ≈ 4 s: thesis §3.2.1).
-pub const REST_JUMP: f64 = 1.5;
+/// [`several_tasks`] needs the shortest cut at least this many times the longest uncut.
+/// The protocol's rests, 8–12 s, are twice its holds, ≈ 4 s (thesis §3.2.1), but measured
+/// between runs above 10 % of max Ω both grow by the phases' slow ends: on the chapter-3
+/// tuning split (24 ten-task sessions) the shortest rest is 1.38–1.57 × the longest hold.
+pub const REST_JUMP: f64 = 1.25;
 /// A gap inside a group counts as a hold between phases when it is at least this fraction
 /// of the shortest cut rest (not the dip inside one phase).
 pub const HOLD_OF_REST: f64 = 0.25;
@@ -39,8 +41,8 @@ pub const HOLD_OF_REST: f64 = 0.25;
 /// Does a recording asked to hold one task hold several? Its active runs (10 % of max Ω)
 /// are grouped by cutting the c longest gaps, for each c whose shortest cut is at least
 /// [`REST_JUMP`] × the longest gap not cut; when at least two of the groups each contain two
-/// or more holds (gaps of at least [`HOLD_OF_REST`] × the shortest cut), the groups are
-/// returned. One task has three holds (§3.2.1), so however it is cut two groups of two
+/// or more holds (gaps of at least [`HOLD_OF_REST`] × the shortest cut), the groups of the c
+/// with the most such groups are returned (the fewest cuts among equals). One task has three holds (§3.2.1), so however it is cut two groups of two
 /// holds need four; a short burst such as the alignment wave contains no hold. Empty when the
 /// recording looks like one task.
 pub fn several_tasks(active: &[Interval]) -> Vec<Interval> {
@@ -48,20 +50,31 @@ pub fn several_tasks(active: &[Interval]) -> Vec<Interval> {
     let len = |g: &(usize, usize)| (g.1 + 1 - g.0) as f64;
     let mut sorted: Vec<f64> = gaps.iter().map(len).collect();
     sorted.sort_by(|a, b| b.total_cmp(a));
+    // The cut with the most groups that hold two holds (the fewest cuts among equals).
+    let mut best: (usize, Vec<Interval>) = (1, Vec::new());
     for c in 1..sorted.len() {
         if sorted[c - 1] < REST_JUMP * sorted[c] {
             continue;
         }
-        let (g, cut) = groups(active, &gaps, c);
-        let min_cut = cut.iter().map(len).fold(f64::INFINITY, f64::min);
-        let holds_in = |x: &Interval| {
-            gaps.iter().filter(|q| q.0 > x.on && q.1 < x.off && len(q) >= HOLD_OF_REST * min_cut).count()
-        };
-        if g.iter().filter(|x| holds_in(x) >= 2).count() >= 2 {
-            return g;
+        let (g, _) = groups(active, &gaps, c);
+        let min_cut = sorted[c - 1];
+        // Holds inside each group: one pass over the gaps (both in time order).
+        let mut holds = vec![0usize; g.len()];
+        let mut k = 0;
+        for q in &gaps {
+            while k < g.len() && g[k].off < q.0 {
+                k += 1;
+            }
+            if k < g.len() && q.0 > g[k].on && q.1 < g[k].off && len(q) >= HOLD_OF_REST * min_cut {
+                holds[k] += 1;
+            }
+        }
+        let tasks = holds.iter().filter(|&&h| h >= 2).count();
+        if tasks > best.0 {
+            best = (tasks, g);
         }
     }
-    Vec::new()
+    best.1
 }
 
 /// Groups of active runs when cutting at the `c` longest gaps: (first, last) sample of
@@ -258,7 +271,8 @@ mod tests {
         assert!(several_tasks(&runs(1, 40, 0, false)).is_empty());
         assert!(several_tasks(&runs(1, 10, 0, false)).is_empty());
         assert!(several_tasks(&runs(1, 40, 0, true)).is_empty());
-        // One task whose holds differ (3.5 and 5.3 s: the longest 1.5 × the next): cut there,
+        // One task whose holds differ (3.5 and 5.3 s: the longest 1.5 × the next, above the
+        // jump): cut there,
         // the groups hold 1 and 1 holds, or 2 and 0: still one task.
         let mut r = runs(1, 35, 0, false);
         for m in &mut r[4..] {
@@ -269,8 +283,8 @@ mod tests {
         let g = several_tasks(&runs(2, 40, 80, false));
         assert_eq!(g.len(), 2, "{g:?}");
         assert_eq!(several_tasks(&runs(3, 40, 80, true)).len(), 4, "the wave, then three tasks");
-        // Rests only 1.25 × the holds: not clearly several.
-        assert!(several_tasks(&runs(2, 40, 50, false)).is_empty());
+        // Rests only 1.125 × the holds: not clearly several.
+        assert!(several_tasks(&runs(2, 40, 45, false)).is_empty());
         // Two tasks whose phase 4 is not active (three phases, two holds each): still two.
         let r: Vec<Interval> =
             runs(2, 40, 80, false).into_iter().enumerate().filter(|(i, _)| i % 5 != 4).map(|x| x.1).collect();

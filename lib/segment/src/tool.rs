@@ -103,8 +103,9 @@ pub fn run(input: Option<&Path>, opts: &Options, warn: &mut dyn FnMut(&str)) -> 
         let rests: Vec<f64> = groups.windows(2).map(|w| w[1][0] - w[0][1]).collect();
         let min_rest = rests.iter().copied().fold(f64::INFINITY, f64::min);
         let msg = format!(
-            "--tasks 1, but the movements fall into {} groups with holds between their phases, separated by \
-             rests of {:.1} s or more (≥ {} × every gap inside a group), as several tasks would: groups at {}",
+            "--tasks 1, but the movements fall into {} groups separated by rests of {:.1} s or more (≥ {} × \
+             every gap inside a group), two or more of them with holds between phases, as several tasks \
+             would: groups at {}",
             groups.len(),
             min_rest,
             super::tasks::REST_JUMP,
