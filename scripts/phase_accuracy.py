@@ -17,8 +17,8 @@ Three sub-commands:
       vicon-align (OUT/<trial>/aligned.ndjson; `imu-calibrate apply | vicon-align`).
   run OUT [--flags "..."] [--name NAME] [--bin DIR] [DIR...]
       dynamos-segment FLAGS --report DIR/NAME.json on each DIR/aligned.ndjson (every
-      recording of OUT without DIRs); FLAGS default to today's pipe (`--tasks 1 --refine
-      0.02`; `--tasks K` is added from meta.json when FLAGS has none).
+      recording of OUT without DIRs); FLAGS default to today's pipe (the `segment_flags=` of
+      scripts/reconstruct.sh; `--tasks K` is added from meta.json when FLAGS has none).
   score [--report NAME] [--json] DIR...
       Score the reports DIR/NAME.json (default segment.json: a scripts/reconstruct.sh
       output directory also works when meta.json is placed in it) against DIR/meta.json
@@ -48,6 +48,9 @@ if not os.path.isdir(DATA):
 
 
 WAVE_MARGIN_S = 0.25
+# The segment flags of scripts/reconstruct.sh (`segment_flags=`).
+PIPE_FLAGS = ("--threshold fixed:0.06 --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess "
+              "--phase4-search 10")
 
 
 def default_bin():
@@ -216,7 +219,7 @@ def main():
     r = sub.add_parser("run")
     r.add_argument("out")
     r.add_argument("dirs", nargs="*")
-    r.add_argument("--flags", default="--refine 0.02")
+    r.add_argument("--flags", default=PIPE_FLAGS)
     r.add_argument("--name", default="segment")
     r.add_argument("--bin", default=default_bin())
     c = sub.add_parser("score")
