@@ -37,8 +37,8 @@ use super::mocap::Mocap;
 /// Frames read at once (a 100 Hz mocap: 100 s).
 pub const CHUNK: usize = 10_000;
 /// Default largest accepted residual ratio ρ. Measured (docs/vicon-align.md, "Pairing"):
-/// right pairings ≤ 0.066 on the 59 simulated UE-ADL sessions, ≤ 0.15 on the simulated
-/// workbench, ≤ 0.34 on the real BROAD and gaitmap recordings; the wrong pairings that pass
+/// right pairings ≤ 0.064 on the 59 simulated UE-ADL sessions, ≤ 0.15 on the simulated
+/// workbench, ≤ 0.33 on the real BROAD and gaitmap recordings; the wrong pairings that pass
 /// the clock search ≥ 0.93.
 pub const DEFAULT_MAX_RESIDUAL: f64 = 0.6;
 /// Fewer moving frames than this decides nothing.
