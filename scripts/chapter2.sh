@@ -5,7 +5,7 @@
 # eq. 2.3, the default) or `norm`; the other one is measured beside it.
 # Per run (+x, −x, +y, −y), the default (the thesis's reading): imu-calibrate apply | orient
 # --fixed-frame 60 | slide-segment (each slide from rest to its impact, the collision
-# excluded, §2.3.3) | zupt, integrated at the IMU's own rate, then vicon-align onto the mocap
+# excluded, §2.3.3) | zupt --plain (a slide ends at its impact, not at rest: no de-drift), integrated at the IMU's own rate, then vicon-align onto the mocap
 # clock. The final displacement is scored against the simulator's truth (the cart's
 # position) at the slide's own first and last instant (score slides --truth --clock).
 # Measured beside it, one change each: the slide integrated through the collision's
@@ -37,7 +37,7 @@ imu_pipe() {
   "$bin/imu-calibrate" apply --cal "$1" "$sim/bench/$r/imu.ndjson" \
     | "$bin/orient" --fixed-frame 60 --report "$d/orient$3.json" \
     | "$bin/slide-segment" --count 30 $2 --template "$d/template$3.ndjson" --report "$d/slides$3.json" \
-    | "$bin/zupt" --report "$d/zupt$3.json" > "$d/imu_clock$3.ndjson"
+    | "$bin/zupt" --plain --report "$d/zupt$3.json" > "$d/imu_clock$3.ndjson"
 }
 for r in $runs; do
   d=$out/runs/$r; mkdir -p "$d"
@@ -53,12 +53,12 @@ for r in $runs; do
       | "$bin/vicon-align" --mocap "$sim/bench/$r/mocap.ndjson" --report "$d/align_first.json" \
       | "$bin/orient" --fixed-frame 60 \
       | "$bin/slide-segment" --count 30 --report "$d/slides_first.json" \
-      | "$bin/zupt" > "$d/resample_first.ndjson"
+      | "$bin/zupt" --plain > "$d/resample_first.ndjson"
     "$bin/imu-calibrate" apply --cal "$out/cal.json" "$sim/bench/$r/imu.ndjson" \
       | "$bin/vicon-align" --mocap "$sim/bench/$r/mocap.ndjson" \
       | "$bin/orient" --fixed-frame 60 \
       | "$bin/slide-segment" --count 30 --end-at rest --report "$d/slides_first_rest.json" \
-      | "$bin/zupt" > "$d/resample_first_rest.ndjson"
+      | "$bin/zupt" --plain > "$d/resample_first_rest.ndjson"
   ) &
 done
 wait

@@ -20,7 +20,7 @@ along the rail), \`imu-sim calib\` a calibration session of the same sensor, fit
 \`imu-calibrate fit --acc-bias ${bias}\` (\`six-mean\` is the thesis's eq. 2.3). Every run goes through one
 shell pipe of the tools:
 
-    imu-calibrate apply | orient --fixed-frame 60 | slide-segment --count 30 | zupt | vicon-align --mocap …
+    imu-calibrate apply | orient --fixed-frame 60 | slide-segment --count 30 | zupt --plain | vicon-align --mocap …
 
 gravity removed by the mean of the first static minute in the sensor frame (the cart does not rotate),
 slides found by template matching (thesis §2.3.3, points placed by the documented rule of
@@ -102,7 +102,7 @@ cat <<MID4
 
 The thesis resampled the IMU onto the Vicon clock first (linear interpolation, MATLAB \`interp1\`) and
 integrated at the mocap rate. The same slides processed in that order
-(\`imu-calibrate apply | vicon-align | orient --fixed-frame 60 | slide-segment | zupt\`, scored against
+(\`imu-calibrate apply | vicon-align | orient --fixed-frame 60 | slide-segment | zupt --plain\`, scored against
 the truth at the mocap frames):
 
 MID4
