@@ -37,7 +37,7 @@ use super::mocap::Mocap;
 /// Frames read at once (a 100 Hz mocap: 100 s).
 pub const CHUNK: usize = 10_000;
 /// Default largest accepted residual ratio ρ. Measured (docs/vicon-align.md, "Pairing"):
-/// right pairings ≤ 0.064 on the 59 simulated UE-ADL sessions, ≤ 0.15 on the simulated
+/// right pairings ≤ 0.064 on the 55 simulated UE-ADL sessions, ≤ 0.15 on the simulated
 /// workbench, ≤ 0.33 on the real BROAD and gaitmap recordings; the wrong pairings that pass
 /// the clock search ≥ 0.93.
 pub const DEFAULT_MAX_RESIDUAL: f64 = 0.6;
@@ -107,12 +107,9 @@ impl Sums {
     fn finish(&self) -> Pairing {
         let n = self.n as f64;
         let svd = self.m.svd(true, true);
-        let sv = svd.singular_values;
-        let (s1, s2) = (sv.max(), {
-            let mut v = [sv[0], sv[1], sv[2]];
-            v.sort_by(|a, b| b.total_cmp(a));
-            v[1]
-        });
+        let mut sv = [svd.singular_values[0], svd.singular_values[1], svd.singular_values[2]];
+        sv.sort_by(|a, b| b.total_cmp(a));
+        let (s1, s2) = (sv[0], sv[1]);
         let (u, vt) = (svd.u.unwrap_or_else(Matrix3::identity), svd.v_t.unwrap_or_else(Matrix3::identity));
         let d = (u * vt).determinant().signum();
         let r = u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, if d == 0.0 { 1.0 } else { d })) * vt;

@@ -213,8 +213,7 @@ pub fn widen_debiased<A: Series + ?Sized>(
     let hi = hi.min(n);
     let guard = (bias.guard_s * fs_hz).round().max(0.0) as usize;
     let width = ((bias.window_s * fs_hz).round() as usize).max(1);
-    let get =
-        |i: usize| -> Result<[f64; 3]> { Ok([axes.get(3 * i)?, axes.get(3 * i + 1)?, axes.get(3 * i + 2)?]) };
+    let get = |i: usize| axis_sample(axes, i);
     // The window [a, b) of the rest (gap_lo, gap_hi) (exclusive bounds: the samples of the
     // movements on either side) on the side `near_end` (true: beside gap_hi).
     let window = |gap_lo: Option<usize>, gap_hi: Option<usize>, near_end: bool| -> (usize, usize) {
@@ -236,15 +235,8 @@ pub fn widen_debiased<A: Series + ?Sized>(
         if b <= a {
             return Ok(None);
         }
-        let mut v: Vec<[f64; 3]> = Vec::with_capacity(b - a);
-        for i in a..b {
-            v.push(get(i)?);
-        }
-        let mut m = [0.0; 3];
-        for (k, mk) in m.iter_mut().enumerate() {
-            let mut c: Vec<f64> = v.iter().map(|x| x[k]).collect();
-            *mk = median_of(&mut c);
-        }
+        let v = axis_samples(axes, a, b)?;
+        let m = axis_median(&v);
         for x in &v {
             hist.push(dev(x, &m));
         }
@@ -325,6 +317,26 @@ fn join(out: &mut Vec<Interval>, m: Interval) {
         Some(p) if m.on <= p.off + 1 => p.off = p.off.max(m.off),
         _ => out.push(m),
     }
+}
+
+/// Sample `i` of the three filtered axes (x y z of each sample in turn), rad/s.
+pub(crate) fn axis_sample<A: Series + ?Sized>(axes: &A, i: usize) -> Result<[f64; 3]> {
+    Ok([axes.get(3 * i)?, axes.get(3 * i + 1)?, axes.get(3 * i + 2)?])
+}
+
+/// Samples `a..b` of the three filtered axes.
+pub(crate) fn axis_samples<A: Series + ?Sized>(axes: &A, a: usize, b: usize) -> Result<Vec<[f64; 3]>> {
+    (a..b).map(|i| axis_sample(axes, i)).collect()
+}
+
+/// The per-axis median of `v` (the residual bias of a rest).
+pub(crate) fn axis_median(v: &[[f64; 3]]) -> [f64; 3] {
+    let mut m = [0.0; 3];
+    for (k, mk) in m.iter_mut().enumerate() {
+        let mut c: Vec<f64> = v.iter().map(|x| x[k]).collect();
+        *mk = median_of(&mut c);
+    }
+    m
 }
 
 /// The median of `c` (mean of the two middle values for an even count; 0 when empty).

@@ -34,6 +34,7 @@
 //! phase 1 the "hold" searched would be the rest before the next task, whose settling turn
 //! (simulator: 2 s, 3–5 s after the task) can fall in the window.
 
+use super::edges;
 use super::postprocess::Interval;
 use super::series::Series;
 use imutraj_core::error::Result;
@@ -75,24 +76,14 @@ pub fn find_fourth<A: Series + ?Sized>(
     let start = p[2].off + 1;
     let end = limit.min(p[2].off + (1.5 * hmax + 3.0 * dmax).ceil() as usize + 1);
     let b0 = start + s.guard;
-    if end <= b0 + super::edges::MIN_WINDOW || hmin <= 0.0 {
+    if end <= b0 + edges::MIN_WINDOW || hmin <= 0.0 {
         return Ok(None);
     }
-    let get =
-        |i: usize| -> Result<[f64; 3]> { Ok([axes.get(3 * i)?, axes.get(3 * i + 1)?, axes.get(3 * i + 2)?]) };
     // The bias: per-axis median over the stretch (mostly rest).
-    let mut v: Vec<[f64; 3]> = Vec::with_capacity(end - b0);
-    for i in b0..end {
-        v.push(get(i)?);
-    }
-    let mut b = [0.0; 3];
-    for (k, bk) in b.iter_mut().enumerate() {
-        let mut c: Vec<f64> = v.iter().map(|x| x[k]).collect();
-        *bk = super::edges::median_of(&mut c);
-    }
-    drop(v);
-    let d: Vec<f64> =
-        (start..end).map(|i| get(i).map(|x| super::edges::dev(&x, &b))).collect::<Result<_>>()?;
+    let b = edges::axis_median(&edges::axis_samples(axes, b0, end)?);
+    let d: Vec<f64> = (start..end)
+        .map(|i| edges::axis_sample(axes, i).map(|x| edges::dev(&x, &b)))
+        .collect::<Result<_>>()?;
     // Detected runs above the detection level, widened to the edge level, joined.
     let mut runs: Vec<(Interval, f64)> = Vec::new();
     let mut i = 0;
