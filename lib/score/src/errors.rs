@@ -247,6 +247,8 @@ pub struct Scored {
     /// not): a field no record has is a misspelled flag or the wrong stream, not a skip.
     pub reference_seen: bool,
     pub methods_seen: Vec<bool>,
+    /// zupt's verdict per (input, task) (`--zupt-report`, or read back with `--from-rows`).
+    pub imu_checks: Vec<(String, i64, super::imu_check::ImuCheck)>,
 }
 
 impl Scored {

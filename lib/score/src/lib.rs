@@ -4,6 +4,7 @@
 
 pub mod aggregate;
 pub mod errors;
+pub mod imu_check;
 pub mod residual;
 pub mod segments;
 pub mod slides;

@@ -11,6 +11,7 @@ use super::aggregate::{By, Pct, aggregate};
 use super::errors::{
     Excluded, Exclusion, Method, ScoreOptions, Scored, Skipped, TaskKey, TaskRow, score_inputs,
 };
+use super::imu_check::{self, ImuCheck};
 use super::residual::{self, Recording, ResidualOptions, RowResidual, TaskResidual};
 use super::slides::{self, SlideOptions};
 use super::table::{self, Metric};
@@ -64,6 +65,11 @@ pub struct ScoreArgs {
     /// Why the excluded data are left out (once for all rules, or once per rule); printed in the table.
     #[cfg_attr(feature = "clap", arg(long, value_name = "TEXT"))]
     pub exclude_why: Vec<String>,
+    /// zupt's report of each input, in input order (`zupt --report`): its verdict on every
+    /// task (`imu_doubtful`, `imu_residual_mps`, `imu_rest_motion_mps`) joins the task rows,
+    /// and the table names the doubtful tasks.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FILE"))]
+    pub zupt_report: Vec<PathBuf>,
     /// Inputs are rows written by an earlier `score` run (to aggregate recordings scored in parallel).
     #[cfg_attr(feature = "clap", arg(long))]
     pub from_rows: bool,
@@ -228,7 +234,18 @@ pub fn score(a: &ScoreArgs, diag: &mut dyn FnMut(&str)) -> Result<()> {
             exclusions: excl,
             residual_window_s: ropt.window_s,
         };
-        let s = score_inputs(&a.inputs, &opts)?;
+        if !a.zupt_report.is_empty() && a.zupt_report.len() != a.inputs.len() {
+            return Err(Error::usage(format!(
+                "{} inputs but {} --zupt-report files: give one report per input, in order",
+                a.inputs.len(),
+                a.zupt_report.len()
+            )));
+        }
+        let mut s = score_inputs(&a.inputs, &opts)?;
+        for (input, rep) in a.inputs.iter().zip(&a.zupt_report) {
+            let name = input.display().to_string();
+            s.imu_checks.extend(imu_check::read(rep)?.into_iter().map(|(k, c)| (name.clone(), k, c)));
+        }
         if s.tasks == 0 {
             return Err(Error::data(format!(
                 "no sample carries a non-null `task` label ({} records read): segment the stream first (dynamos-segment)",
@@ -261,7 +278,7 @@ pub fn score(a: &ScoreArgs, diag: &mut dyn FnMut(&str)) -> Result<()> {
                 }
             } else {
                 for r in &scored.rows {
-                    w.write_value(&with_residual(r, &scored.residuals, &recs))?;
+                    w.write_value(&with_residual(r, &scored.residuals, &recs, &scored.imu_checks))?;
                 }
             }
             for s in &scored.skipped {
@@ -285,6 +302,7 @@ pub fn score(a: &ScoreArgs, diag: &mut dyn FnMut(&str)) -> Result<()> {
                 ropt.max_mps,
                 !a.no_residual_table,
             ));
+            text.push_str(&imu_check::section(&scored.imu_checks));
             write_text(&text)
         }
     }
@@ -297,9 +315,16 @@ struct RowOut<'a> {
     row: &'a TaskRow,
     #[serde(flatten)]
     residual: RowResidual,
+    #[serde(flatten)]
+    imu: ImuCheck,
 }
 
-fn with_residual<'a>(r: &'a TaskRow, tasks: &[TaskResidual], recs: &[Recording]) -> RowOut<'a> {
+fn with_residual<'a>(
+    r: &'a TaskRow,
+    tasks: &[TaskResidual],
+    recs: &[Recording],
+    imu: &[(String, i64, ImuCheck)],
+) -> RowOut<'a> {
     let task = tasks.iter().find(|x| {
         x.key.input == r.input && x.key.subject == r.subject && x.key.trial == r.trial && x.key.task == r.task
     });
@@ -311,6 +336,7 @@ fn with_residual<'a>(r: &'a TaskRow, tasks: &[TaskResidual], recs: &[Recording])
             residual_mps: rec.and_then(|x| x.speed_mps),
             residual_flag: rec.is_some_and(|x| x.flagged),
         },
+        imu: imu.iter().find(|x| x.0 == r.input && x.1 == r.task).map(|x| x.2).unwrap_or_default(),
     }
 }
 
@@ -339,6 +365,7 @@ fn read_rows(inputs: &[PathBuf], methods: &[Method], excl: &[Exclusion]) -> Resu
                 "task" => {
                     let row: TaskRow = serde_json::from_str(&json).map_err(|e| at(e.to_string()))?;
                     let res: RowResidual = serde_json::from_str(&json).map_err(|e| at(e.to_string()))?;
+                    let imu: ImuCheck = serde_json::from_str(&json).map_err(|e| at(e.to_string()))?;
                     if !keep(&row.method) {
                         continue;
                     }
@@ -351,6 +378,9 @@ fn read_rows(inputs: &[PathBuf], methods: &[Method], excl: &[Exclusion]) -> Resu
                     // One residual per task (every method and axis row repeats it).
                     if !s.residuals.iter().any(|x| x.key == key) && !excl.iter().any(|x| x.matches(&key)) {
                         s.residuals.push(TaskResidual { key: key.clone(), speed_mps: res.residual_task_mps });
+                        if imu.imu_doubtful.is_some() {
+                            s.imu_checks.push((key.input.clone(), key.task, imu));
+                        }
                     }
                     if let Some(x) = excl.iter().find(|x| x.matches(&key)) {
                         let dup = s.excluded.iter().any(|e| {

@@ -3,6 +3,7 @@
 
 pub mod detectors;
 pub mod integrate;
+pub mod rest_motion;
 pub mod rts;
 pub mod tool;
 pub mod velocity;
@@ -73,11 +74,28 @@ pub struct Options {
     pub max_task_samples: usize,
     /// Integrate through samples flagged `sat: true` (by default their task is skipped).
     pub allow_saturated: bool,
+    /// A task whose residual velocity at a dynamic interval's end exceeds this (m/s) is
+    /// named as doubtful ([`DEFAULT_MAX_RESIDUAL_MPS`]; infinity: never).
+    pub max_residual: f64,
+    /// A task whose velocity change beside a phase bound exceeds this (m/s) is named as
+    /// doubtful ([`DEFAULT_MAX_REST_MOTION_MPS`]; infinity: never).
+    pub max_rest_motion: f64,
+    /// Static time beside each bound over which the velocity change is measured, s.
+    pub rest_window: f64,
     pub report: Option<PathBuf>,
     /// `rts`: also run the smoother ([`rts`]) and write `vel_rts`, `pos_rts`.
     pub method: Method,
     pub rts: rts::Params,
 }
+
+/// Default `--max-residual`, m/s: above the largest residual of any task of the chapter-3
+/// tuning participants (0.064 m/s, ADL001/003/004, docs/zupt.md "Residual check").
+pub const DEFAULT_MAX_RESIDUAL_MPS: f64 = 0.08;
+
+/// Default `--max-rest-motion`, m/s (docs/zupt.md "Residual check").
+pub const DEFAULT_MAX_REST_MOTION_MPS: f64 = 0.02;
+/// Default `--rest-window`, s.
+pub const DEFAULT_REST_WINDOW_S: f64 = 0.5;
 
 /// Default `--max-task-samples` (shared with orient).
 pub use imutraj_core::taskgroup::MAX_TASK_SAMPLES;
@@ -101,6 +119,9 @@ impl Default for Options {
             max_dt: None,
             max_task_samples: MAX_TASK_SAMPLES,
             allow_saturated: false,
+            max_residual: DEFAULT_MAX_RESIDUAL_MPS,
+            max_rest_motion: DEFAULT_MAX_REST_MOTION_MPS,
+            rest_window: DEFAULT_REST_WINDOW_S,
             report: None,
             method: Method::Zupt,
             rts: rts::Params::default(),
@@ -117,6 +138,12 @@ impl Options {
             (p.sigma_g, "--sigma-g"),
             (p.g, "--g"),
             (self.max_dt.unwrap_or(1.0), "--max-dt"),
+            (if self.max_residual == f64::INFINITY { 1.0 } else { self.max_residual }, "--max-residual"),
+            (
+                if self.max_rest_motion == f64::INFINITY { 1.0 } else { self.max_rest_motion },
+                "--max-rest-motion",
+            ),
+            (self.rest_window, "--rest-window"),
         ] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(Error::usage(format!("{name} must be > 0, got {v}")));
@@ -147,6 +174,17 @@ pub struct TaskReport {
     pub dynamic_intervals: usize,
     /// Largest residual velocity norm at the end of a dynamic interval, m/s.
     pub max_residual_velocity: Option<f64>,
+    /// Time of the interval end where `max_residual_velocity` was reached, s.
+    pub max_residual_t: Option<f64>,
+    /// Largest velocity change over the static samples next to a phase bound (up to
+    /// `--rest-window` s), m/s: the hand's speed at the bound ([`rest_motion`]).
+    pub rest_motion: Option<f64>,
+    /// Time of that bound, s.
+    pub rest_motion_t: Option<f64>,
+    /// `rest_motion` exceeds `--max-rest-motion` or `max_residual_velocity` exceeds
+    /// `--max-residual`: the zero-velocity assumption, the
+    /// phases or the orientation failed in this task (issue 18 item 5; thesis §3.5's subject 6).
+    pub doubtful: bool,
     /// Intervals that run to the end with no zero-velocity sample after them.
     pub open_intervals: usize,
     /// Position at the task's last sample, m, task frame.
@@ -188,6 +226,14 @@ pub struct Report {
     pub method: &'static str,
     /// `--allow-saturated`: saturated samples were integrated like any other.
     pub allow_saturated: bool,
+    /// `--max-residual`, m/s (null: infinite, not judged).
+    pub max_residual_velocity_limit: Option<f64>,
+    /// `--max-rest-motion`, m/s (null: infinite, not judged).
+    pub rest_motion_limit: Option<f64>,
+    /// `--rest-window`, s.
+    pub rest_window_s: f64,
+    /// Tasks whose `doubtful` is true.
+    pub doubtful_tasks: Vec<Option<i64>>,
     pub records: usize,
     /// Records outside tasks (their fields are null).
     pub records_outside_tasks: usize,

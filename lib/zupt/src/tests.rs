@@ -170,3 +170,38 @@ fn a_six_step_gap_and_a_task_too_long_to_hold_are_skipped_and_named() {
     assert!(said[0].starts_with("in:151: task 1 skipped: more than 50 samples"), "{}", said[0]);
     assert!(recs.iter().all(|r| r["pos_zupt"].is_null()));
 }
+
+/// Issue 18 item 5: with the true phases the task is not doubtful; with the first 0.15 s of
+/// the first phase relabelled static (zero velocity imposed while the hand accelerates), the
+/// velocity change beside that bound names it, at the bound's line.
+#[test]
+fn a_phase_cut_while_moving_is_named_doubtful() {
+    let input = oriented(9.81, true);
+    let (_, rep) = run_zupt(&input, &Options::default()).unwrap();
+    let t = &rep.tasks[0];
+    assert!(!t.doubtful && rep.doubtful_tasks.is_empty(), "{t:?}");
+    assert!(t.rest_motion.unwrap() < 1e-3, "{t:?}");
+    let mut lines: Vec<String> = input.lines().map(str::to_owned).collect();
+    let first = lines.iter().position(|l| l.contains("\"phase\":1")).unwrap();
+    for l in &mut lines[first..first + 15] {
+        *l = l.replace("\"phase\":1", "\"phase\":0");
+    }
+    let mut said = Vec::new();
+    let (_, rep) = synth::filter(&lines.join("\n"), |r, w| {
+        process(r, w, &Options::default(), &mut |m| said.push(m.to_owned()))
+    })
+    .unwrap();
+    let t = &rep.tasks[0];
+    // The speed reached in those 0.15 s, from the known motion (orient/synth.rs).
+    let m = synth::motion();
+    let v_true = (m.pos[first + 15] - m.pos[first + 13]).norm() * synth::RATE / 2.0;
+    assert!(t.doubtful && rep.doubtful_tasks == vec![Some(1)], "{t:?}");
+    assert!((t.rest_motion.unwrap() - v_true).abs() < 0.1 * v_true, "{t:?} vs {v_true}");
+    assert!(
+        said.iter().any(|m| m.contains("task 1: doubtful") && m.contains("--max-rest-motion")),
+        "{said:?}"
+    );
+    let off = Options { max_rest_motion: f64::INFINITY, max_residual: f64::INFINITY, ..Options::default() };
+    let (_, rep) = run_zupt(&lines.join("\n"), &off).unwrap();
+    assert!(!rep.tasks[0].doubtful && rep.rest_motion_limit.is_none());
+}

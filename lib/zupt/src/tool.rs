@@ -12,7 +12,9 @@ use imutraj_core::stream::{Reader, Record, Writer};
 use imutraj_core::taskgroup::{self, Tasks};
 
 use crate::detectors::{self, Detector};
-use crate::{Method, Options, Report, RtsReport, TaskReport, ZvSource, integrate, rts, velocity};
+use crate::{
+    Method, Options, Report, RtsReport, TaskReport, ZvSource, integrate, rest_motion, rts, velocity,
+};
 
 fn detector_name(k: Detector) -> &'static str {
     match k {
@@ -185,6 +187,10 @@ impl<W: std::io::Write> Run<'_, W> {
             zero_velocity_samples: 0,
             dynamic_intervals: 0,
             max_residual_velocity: None,
+            max_residual_t: None,
+            rest_motion: None,
+            rest_motion_t: None,
+            doubtful: false,
             open_intervals: 0,
             pos_ddi_end: None,
             pos_zupt_end: None,
@@ -224,6 +230,49 @@ impl<W: std::io::Write> Run<'_, W> {
         rep.zero_velocity_samples = zero.iter().filter(|&&b| b).count();
         rep.dynamic_intervals = z.intervals;
         rep.max_residual_velocity = (z.intervals > z.open_intervals).then_some(z.max_residual);
+        if rep.max_residual_velocity.is_some() {
+            rep.max_residual_t = t.get(z.max_residual_at).copied();
+        }
+        let rm = rest_motion::rest_motion(&t, &a, &zero, self.opt.rest_window);
+        if rm.bounds > 0 {
+            (rep.rest_motion, rep.rest_motion_t) = (Some(rm.max_mps), t.get(rm.at).copied());
+        }
+        let line_of = |k: usize| items.get(k).map_or(first_line, |i| i.rec.line_no);
+        // The first reason found names the task (docs/zupt.md, "Residual check").
+        let why = if let (Some(v), Some(at)) = (rep.rest_motion, rep.rest_motion_t)
+            && v > self.opt.max_rest_motion
+        {
+            Some((
+                line_of(rm.at),
+                format!(
+                    "velocity changes by {v:.3} m/s in the static samples beside the phase bound at t = {at} s \
+                     (--max-rest-motion {} m/s): the hand still moved where the phases say it rests",
+                    self.opt.max_rest_motion
+                ),
+            ))
+        } else if let (Some(r), Some(at)) = (rep.max_residual_velocity, rep.max_residual_t)
+            && r > self.opt.max_residual
+        {
+            Some((
+                line_of(z.max_residual_at),
+                format!(
+                    "residual velocity {r:.3} m/s at the end of a dynamic phase (t = {at} s) exceeds \
+                     --max-residual {} m/s: the orientation drifted or the phases are misplaced",
+                    self.opt.max_residual
+                ),
+            ))
+        } else {
+            None
+        };
+        if let Some((line, why)) = why {
+            rep.doubtful = true;
+            self.report.doubtful_tasks.push(label);
+            let name = label.map_or("the stream (one task)".to_owned(), |k| format!("task {k}"));
+            (self.diag)(&format!(
+                "{}:{line}: {name}: doubtful: {why} (docs/zupt.md, \"Residual check\")",
+                self.input
+            ));
+        }
         rep.open_intervals = z.open_intervals;
         rep.pos_ddi_end = pos_ddi.last().copied();
         rep.pos_zupt_end = pos_zupt.last().copied();
@@ -296,6 +345,10 @@ pub fn process<R: std::io::BufRead, W: std::io::Write>(
             linear_drift_removal: opt.linear,
             method: if opt.method == Method::Rts { "rts" } else { "zupt" },
             allow_saturated: opt.allow_saturated,
+            max_residual_velocity_limit: opt.max_residual.is_finite().then_some(opt.max_residual),
+            rest_motion_limit: opt.max_rest_motion.is_finite().then_some(opt.max_rest_motion),
+            rest_window_s: opt.rest_window,
+            doubtful_tasks: Vec::new(),
             records: 0,
             records_outside_tasks: 0,
             tasks: Vec::new(),

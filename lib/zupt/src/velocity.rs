@@ -17,6 +17,8 @@ pub struct Zupt {
     pub intervals: usize,
     /// Largest norm of the residual velocity at an interval's end, m/s (before removal).
     pub max_residual: f64,
+    /// Sample index of the interval end where [`Zupt::max_residual`] was reached.
+    pub max_residual_at: usize,
     /// Intervals that reach the end without a zero-velocity sample after them.
     pub open_intervals: usize,
 }
@@ -75,7 +77,9 @@ pub fn velocity(t: &[f64], a: &[[f64; 3]], zero: &[bool], linear: bool, end_at_r
             None
         };
         if let Some((k, r)) = end {
-            out.max_residual = out.max_residual.max(norm(r));
+            if norm(r) > out.max_residual {
+                (out.max_residual, out.max_residual_at) = (norm(r), k);
+            }
             let span = t[k] - t[anchor];
             if linear && span > 0.0 {
                 for j in s..=e {

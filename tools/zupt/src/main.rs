@@ -62,6 +62,20 @@ struct Args {
     /// task with a saturated sample is skipped and named, like a task with a gap.
     #[arg(long)]
     allow_saturated: bool,
+    /// Name a task whose residual velocity at the end of a dynamic interval exceeds this,
+    /// m/s: the orientation drifted or the phases are misplaced there. A warning, and
+    /// `doubtful` in the report; `inf` judges no task. The default is above every task of
+    /// the chapter-3 tuning participants (docs/zupt.md, "Residual check").
+    #[arg(long, value_name = "M_PER_S", default_value_t = imutraj_zupt::DEFAULT_MAX_RESIDUAL_MPS)]
+    max_residual: f64,
+    /// Name a task whose velocity changes by more than this (m/s) inside the static samples
+    /// beside a phase bound: the hand still moved where the phases say it rests (the
+    /// thesis's "residual velocity before and after" the phases, §3.5). `inf`: never.
+    #[arg(long, value_name = "M_PER_S", default_value_t = imutraj_zupt::DEFAULT_MAX_REST_MOTION_MPS)]
+    max_rest_motion: f64,
+    /// Static time beside each phase bound over which `--max-rest-motion` is measured, s.
+    #[arg(long, value_name = "SECONDS", default_value_t = imutraj_zupt::DEFAULT_REST_WINDOW_S)]
+    rest_window: f64,
     /// Write a JSON report (per-task residual velocity, skipped tasks) to this file.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -92,6 +106,9 @@ fn main() -> ExitCode {
         max_dt: a.max_dt,
         max_task_samples: a.max_task_samples,
         allow_saturated: a.allow_saturated,
+        max_residual: a.max_residual,
+        max_rest_motion: a.max_rest_motion,
+        rest_window: a.rest_window,
         report: a.report,
         method: a.method,
         rts,
