@@ -8,7 +8,7 @@
 #       --cal CAL.json --tasks K --out DIR [--stage all|front|back] [--bin DIR] [--figures] [--label NAME]
 #       [--align-flags "..."] [--segment-flags "..."] [--orient-flags "..."] [--zupt-flags "..."]
 #       [--trajopt-flags "..."]
-#       [--true-phases TRUTH.ndjson]
+#       [--true-phases TRUTH.ndjson] [--true-orientation TRUTH.ndjson]
 #
 # Inputs are streams in the imutraj schema (docs/schema.md): convert lab files first with
 # `imu-import` and `mocap-import` (C3D, Vicon Nexus CSV, device CSV, MATLAB files). CAL.json
@@ -33,6 +33,8 @@
 # ZUPT), trajopt none.
 # --true-phases takes the phases from a simulator's truth.ndjson instead of dynamos-segment
 # (scripts/true_phases.py): a diagnosis of what the phases cost, never a result.
+# --true-orientation replaces orient's q and acc_free with the simulator's true attitude
+# (scripts/true_orientation.py): a diagnosis of what the orientation costs, never a result.
 set -euo pipefail
 
 bin=""
@@ -45,6 +47,7 @@ orient_flags="--method rest-anchored --acc-bias static"
 zupt_flags="--method rts"
 trajopt_flags=""
 true_phases=""
+true_orientation=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --imu) imu=$2; shift 2 ;;
@@ -63,7 +66,8 @@ while [ $# -gt 0 ]; do
     --zupt-flags) zupt_flags=$2; shift 2 ;;
     --trajopt-flags) trajopt_flags=$2; shift 2 ;;
     --true-phases) true_phases=$2; shift 2 ;;
-    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
+    --true-orientation) true_orientation=$2; shift 2 ;;
+    -h|--help) sed -n '2,37p' "$0"; exit 0 ;;
     *) echo "reconstruct.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -87,6 +91,7 @@ if [ "$stage" != back ]; then
     | "$bin/dynamos-segment" --tasks "$tasks" $segment_flags --report "$out/segment.json" \
     | if [ -n "$true_phases" ]; then python3 "$(dirname "$0")/true_phases.py" "$true_phases"; else cat; fi \
     | "$bin/orient" $orient_flags --report "$out/orient.json" \
+    | if [ -n "$true_orientation" ]; then python3 "$(dirname "$0")/true_orientation.py" "$true_orientation"; else cat; fi \
     | "$bin/zupt" $zupt_flags --report "$out/zupt.json" \
     > "$out/zupt.ndjson.tmp"
   mv "$out/zupt.ndjson.tmp" "$out/zupt.ndjson"
@@ -121,8 +126,10 @@ if [ "$has_rts" = 1 ]; then est+=(--est RTS=pos_rts); fi
 est+=(--est min-jerk=pos_mj --est optimised=pos_opt)
 if [ "$has_rts" = 1 ]; then est+=(--est optimised-from-RTS=pos_opt_rts); fi
 est+=(--est imutraj-objective=pos_opt_imutraj)
-"$bin/score" --ref ref_task "${est[@]}" "$out/trajectories.ndjson" > "$out/scores.ndjson"
-"$bin/score" --ref ref_task "${est[@]}" --format table "$out/trajectories.ndjson" > "$out/table.md" 2>/dev/null
+# zupt's own verdict on each task (no mocap: issue 18 item 5) joins the rows and the table.
+zrep=(); if [ -f "$out/zupt.json" ]; then zrep=(--zupt-report "$out/zupt.json"); fi
+"$bin/score" --ref ref_task "${est[@]}" "${zrep[@]}" "$out/trajectories.ndjson" > "$out/scores.ndjson"
+"$bin/score" --ref ref_task "${est[@]}" "${zrep[@]}" --format table "$out/trajectories.ndjson" > "$out/table.md" 2>/dev/null
 
 if [ "$figures" = 1 ]; then
   mkdir -p "$out/figures"
