@@ -131,6 +131,40 @@ $(CH3)/floor/%.ndjson: $(CH3_DATA)/%.ndjson.gz $(CH3)/cal_ideal.json
 	$(call ch3_session,$(CH3)/floor/$*/sim,none)
 	$(call ch3_true_phases,$(CH3)/floor/$*/sim,$(CH3)/cal_ideal.json,$(CH3)/floor/$*)
 
+# Issue 18's table, every row in one run (`make chapter3-stages`, report split, ~10 min; not
+# part of `make`): the same sessions through the front stage with one change at a time, the
+# ZUPT (and RTS) score rows of each in $(CH3)/stages/STAGE/, the table in $(CH3)/stages.md.
+# Diagnoses with the simulator's truth (true phases, true orientation) are never results.
+CH3_STAGES := defaults thesis true-phases true-phases-vqf vqf-detector true-phases-orientation
+CH3_STAGE_FLAGS_defaults :=
+CH3_STAGE_FLAGS_thesis := --segment-flags "" --orient-flags "" --zupt-flags --plain
+CH3_STAGE_FLAGS_true-phases := --true-phases TRUTH
+CH3_STAGE_FLAGS_true-phases-vqf := --true-phases TRUTH --orient-flags "--method vqf-offline"
+CH3_STAGE_FLAGS_vqf-detector := --orient-flags "--method vqf-offline" --zupt-flags "--zero-velocity detector"
+CH3_STAGE_FLAGS_true-phases-orientation := --true-phases TRUTH --true-orientation TRUTH
+CH3_STAGE_DESC := {"defaults": "README pipe (reconstruct.sh defaults)", \
+  "thesis": "DynAMoS as published, Madgwick, plain ZUPT (the thesis)", \
+  "true-phases": "true phases, project orientation (rest-anchored), linear ZUPT", \
+  "true-phases-vqf": "true phases, VQF 6D offline, linear ZUPT", \
+  "vqf-detector": "VQF 6D offline, Skog SHOE rest detector instead of the phases", \
+  "true-phases-orientation": "true phases and true orientation (the floor of this sensor)"}
+CH3_STAGE_ROWS := $(foreach s,$(CH3_STAGES),$(foreach r,$(CH3_RECS),$(CH3)/stages/$(s)/$(r).ndjson))
+.PHONY: chapter3-stages
+chapter3-stages: build
+	@$(MAKE) --no-print-directory -j$(CH3_JOBS) $(CH3_STAGE_ROWS)
+	@CH3_STAGE_DESC='$(CH3_STAGE_DESC)' IMUTRAJ_BIN=$(RELEASE) scripts/chapter3_stages.py $(CH3) $(CH3_STAGES) > $(CH3)/stages.md
+	@cat $(CH3)/stages.md
+
+$(CH3)/stages/%.ndjson: $(CH3_SIM)/$$(notdir $$*)/meta.json $(CH3)/cal.json
+	@mkdir -p $(CH3)/stages/$(*D)
+	@scripts/reconstruct.sh --bin $(RELEASE) --stage front --imu $(CH3_SIM)/$(*F)/imu.ndjson \
+	  --mocap $(CH3_SIM)/$(*F)/mocap.ndjson --cal $(CH3)/cal.json --tasks $(CH3_TASKS) \
+	  $(subst TRUTH,$(CH3_SIM)/$(*F)/truth.ndjson,$(CH3_STAGE_FLAGS_$(*D))) \
+	  --out $(CH3)/stages/$*.work --label $(*F) 2> $(CH3)/stages/$*.log
+	@$(RELEASE)/score --ref ref_task --est ZUPT=pos_zupt $$(grep -q '"pos_rts"' $(CH3)/stages/$*.work/zupt.ndjson && echo --est RTS=pos_rts) \
+	  $(CH3)/stages/$*.work/zupt.ndjson > $@.tmp 2>> $(CH3)/stages/$*.log
+	@rm -rf $(CH3)/stages/$*.work && mv $@.tmp $@
+
 $(CH3)/README.md: $(CH3_TRAJ) $(CH3_DIAG) scripts/chapter3_report.sh scripts/chapter3_readme.py
 	@IMUTRAJ_BIN=$(RELEASE) scripts/chapter3_report.sh --source real --tasks $(CH3_TASKS) --participants "$(CH3_PARTICIPANTS)" \
 	  $(CH3) $(CH3_NOISE) $(CH3_SEED) $(CH3_TRAJ)
