@@ -8,7 +8,7 @@
 //! cut to `12.3`) still parses, so the missing line end is the only sign that the row is
 //! not whole. Every real export (Vicon Nexus, gaitmap, imucal) ends its rows with a newline.
 //!
-//! Fields are split on commas; a field in double quotes may contain commas and doubled
+//! Fields are split on commas (or another delimiter, [`split_on`]); a field in double quotes may contain commas and doubled
 //! quotes (RFC 4180), which is all that pandas, MATLAB and Vicon Nexus write. Quoted
 //! fields spanning lines are not supported (no numeric export writes them).
 
@@ -118,10 +118,15 @@ impl<R: BufRead> Lines<R> {
 
 /// Split one CSV line into `out` (cleared first). Unquoted fields are trimmed of blanks.
 pub fn split<'a>(line: &'a str, out: &mut Vec<std::borrow::Cow<'a, str>>) {
+    split_on(line, ',', out)
+}
+
+/// [`split`] on another delimiter (`;` or tab, as European-locale and vendor exports write).
+pub fn split_on<'a>(line: &'a str, delim: char, out: &mut Vec<std::borrow::Cow<'a, str>>) {
     use std::borrow::Cow;
     out.clear();
     if !line.contains('"') {
-        out.extend(line.split(',').map(|f| Cow::Borrowed(f.trim())));
+        out.extend(line.split(delim).map(|f| Cow::Borrowed(f.trim())));
         return;
     }
     let mut field = String::new();
@@ -141,7 +146,7 @@ pub fn split<'a>(line: &'a str, out: &mut Vec<std::borrow::Cow<'a, str>>) {
                     quoted = false;
                 }
             }
-            (',', false) => {
+            (c, false) if c == delim => {
                 out.push(Cow::Owned(field.trim().to_string()));
                 field.clear();
             }
@@ -221,6 +226,10 @@ mod tests {
         assert_eq!(v, ["a", "b", "", "c,d", "e\"f"]);
         split("", &mut v);
         assert_eq!(v, [""]);
+        split_on("1,5;\"a;b\";", ';', &mut v);
+        assert_eq!(v, ["1,5", "a;b", ""]);
+        split_on(" 1\t2 \t", '\t', &mut v);
+        assert_eq!(v, ["1", "2", ""]);
     }
 
     #[test]

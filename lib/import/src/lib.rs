@@ -9,6 +9,7 @@
 pub mod c3d;
 pub mod csv;
 pub mod imu_csv;
+pub mod imu_vendor;
 pub mod markers;
 pub mod mat;
 pub mod nexus_csv;
@@ -64,6 +65,8 @@ pub enum ImuFormat {
     Gaitmap,
     Imucal,
     BroadMat,
+    /// A vendor CSV export (`imu_vendor`).
+    Vendor(imu_vendor::Vendor),
 }
 
 /// `--format` of the tool: the error is a usage error naming the known formats.
@@ -76,11 +79,27 @@ impl std::str::FromStr for ImuFormat {
 }
 
 impl ImuFormat {
-    pub const NAMES: &'static [&'static str] = &["csv", "gaitmap", "imucal", "broad-mat"];
+    pub const NAMES: &'static [&'static str] = &[
+        "csv",
+        "gaitmap",
+        "imucal",
+        "broad-mat",
+        "xsens",
+        "xsens-dot",
+        "shimmer",
+        "blue-trident",
+        "nexus-devices",
+    ];
 
     pub fn parse(s: &str) -> Result<Self> {
+        use imu_vendor::Vendor;
         Ok(match s {
             "csv" => ImuFormat::Csv,
+            "xsens" | "xsens-mt" => ImuFormat::Vendor(Vendor::Xsens),
+            "xsens-dot" => ImuFormat::Vendor(Vendor::XsensDot),
+            "shimmer" => ImuFormat::Vendor(Vendor::Shimmer),
+            "blue-trident" | "capture-u" => ImuFormat::Vendor(Vendor::BlueTrident),
+            "nexus-devices" => ImuFormat::Vendor(Vendor::NexusDevices),
             "gaitmap" => ImuFormat::Gaitmap,
             "imucal" => ImuFormat::Imucal,
             "broad-mat" | "mat" => ImuFormat::BroadMat,
@@ -173,6 +192,16 @@ pub struct ImuOptions {
     pub mag_unit: Option<String>,
     pub regions: Option<PathBuf>,
     pub sensor: Option<String>,
+    /// CSV delimiter: `auto` (or `None`), `,`, `;`, `tab`.
+    pub delimiter: Option<String>,
+    pub decimal_comma: bool,
+    pub comment: Option<String>,
+    pub skip_rows: usize,
+    pub header_row: Option<usize>,
+    pub units_row: Option<usize>,
+    /// Ticks per second for `--time-unit ticks`.
+    pub tick_rate: Option<f64>,
+    pub gyro_only: bool,
 }
 
 #[cfg(test)]

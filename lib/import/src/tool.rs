@@ -195,9 +195,17 @@ fn write_markers<W: Write>(
 pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
     let path = o.file.as_path();
     let name = path.display().to_string();
-    let format = match o.format {
-        Some(f) => f,
-        None => match sniff(&head_of(path)?, path) {
+    let head = if o.format.is_none() { head_of(path)? } else { Vec::new() };
+    let vendor = match o.format {
+        Some(_) => None,
+        None => {
+            crate::imu_vendor::sniff(&head).transpose().map_err(|m| Error::usage(format!("{name}: {m}")))?
+        }
+    };
+    let format = match (o.format, vendor) {
+        (Some(f), _) => f,
+        (None, Some(v)) => ImuFormat::Vendor(v),
+        (None, None) => match sniff(&head, path) {
             Sniffed::Gaitmap => ImuFormat::Gaitmap,
             Sniffed::Imucal => ImuFormat::Imucal,
             Sniffed::Mat => ImuFormat::BroadMat,
@@ -228,12 +236,20 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
         }
         None => None,
     };
-    let time_div = match o.time_unit.as_deref() {
-        None | Some("s") => 1.0,
-        Some("ms") => 1e3,
-        Some("us") | Some("µs") => 1e6,
-        Some("ns") => 1e9,
-        Some(u) => return Err(Error::usage(format!("--time-unit: unknown unit `{u}` (s, ms, us, ns)"))),
+    let time_div = match (o.time_unit.as_deref(), o.tick_rate) {
+        (Some("ticks"), Some(r)) if r.is_finite() && r > 0.0 => r,
+        (Some("ticks"), Some(r)) => return Err(Error::usage(format!("--tick-rate must be > 0 Hz, got {r}"))),
+        (Some("ticks"), None) => return Err(Error::usage("--time-unit ticks needs --tick-rate HZ")),
+        (_, Some(_)) => return Err(Error::usage("--tick-rate applies to --time-unit ticks only")),
+        (None, None) => 0.0,
+        (Some(u), None) => Unit::parse_time(u)
+            .ok_or_else(|| Error::usage(format!("--time-unit: unknown unit `{u}` (s, ms, us, ns, ticks)")))?,
+    };
+    let delimiter = match o.delimiter.as_deref() {
+        None | Some("auto") => None,
+        Some("tab") | Some("\\t") | Some("\t") => Some('\t'),
+        Some(d) if d.chars().count() == 1 => d.chars().next(),
+        Some(d) => return Err(Error::usage(format!("--delimiter: `{d}` (auto, ',', ';', tab)"))),
     };
     let unit = |s: &Option<String>,
                 f: fn(&str) -> std::result::Result<Unit, String>|
@@ -248,13 +264,24 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
         mag: unit(&o.mag_unit, Unit::mag)?,
         regions,
         sensor: o.sensor.clone(),
+        delimiter,
+        decimal_comma: o.decimal_comma,
+        comment: o.comment.clone(),
+        skip_rows: o.skip_rows,
+        header_row: o.header_row,
+        units_row: o.units_row,
+        gyro_only: o.gyro_only,
     };
-    if o.sensor.is_some() && format != ImuFormat::Gaitmap {
-        return Err(Error::usage("--sensor applies to gaitmap files only"));
+    if o.sensor.is_some()
+        && format != ImuFormat::Gaitmap
+        && format != ImuFormat::Vendor(crate::imu_vendor::Vendor::NexusDevices)
+    {
+        return Err(Error::usage("--sensor applies to gaitmap and nexus-devices files only"));
     }
     let layout = match format {
         ImuFormat::Gaitmap => Layout::Gaitmap,
         ImuFormat::Imucal => Layout::Imucal,
+        ImuFormat::Vendor(v) => Layout::Vendor(v),
         _ => Layout::Generic,
     };
     let mut r = ImuCsv::new(lines_of(path)?, layout, &co)?;
@@ -267,13 +294,18 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             write_sample(out, &s)?;
         }
     }
+    for w in r.take_warnings() {
+        eprintln!("imu-import: {w}");
+    }
     out.flush()
 }
 
 fn write_sample<W: Write>(out: &mut Writer<W>, s: &imu_csv::Sample) -> Result<()> {
     let mut r = Record::new();
     r.set("t", &s.t);
-    r.set("acc", &s.acc);
+    if let Some(a) = &s.acc {
+        r.set("acc", a);
+    }
     r.set("gyr", &s.gyr);
     if let Some(m) = &s.mag {
         r.set("mag", m);

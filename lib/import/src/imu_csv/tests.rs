@@ -18,13 +18,14 @@ fn header_names_are_recognised() {
             .iter()
             .map(|s| s.to_string())
             .collect();
-    let m = auto_map(&h).unwrap();
+    let m = auto_map(&h, true).unwrap();
     assert_eq!(
         m,
         ColumnMap {
             t: Some(0),
             index: None,
-            acc: [1, 2, 3],
+            counter: None,
+            acc: Some([1, 2, 3]),
             gyr: [4, 5, 6],
             mag: Some([7, 8, 9]),
             pose: None
@@ -47,7 +48,7 @@ fn units_and_time() {
         &o,
     )
     .unwrap();
-    assert_eq!(v[0].acc, [0.0, 0.0, 9.81]);
+    assert_eq!(v[0].acc, Some([0.0, 0.0, 9.81]));
     assert!((v[0].gyr[0] - std::f64::consts::PI).abs() < 1e-15);
     assert_eq!(v[0].mag, Some([50.0, 0.0, 0.0]));
     assert_eq!(v[0].t, 0.0);
@@ -64,7 +65,7 @@ fn positional_columns_without_header() {
     let v = read("9,1,2,3,4,5,6\n9,1,2,3,4,5,6\n", Layout::Generic, &o).unwrap();
     assert_eq!(v.len(), 2);
     assert_eq!(v[1].t, 0.01);
-    assert_eq!(v[1].acc, [1.0, 2.0, 3.0]);
+    assert_eq!(v[1].acc, Some([1.0, 2.0, 3.0]));
 }
 
 #[test]
@@ -145,7 +146,7 @@ fn gaitmap_needs_a_sensor_choice() {
     );
     let o = CsvOptions { sensor: Some("right_sensor".into()), ..o };
     let v = read(text, Layout::Gaitmap, &o).unwrap();
-    assert_eq!(v[0].acc, [2.0, 4.0, 6.0]);
+    assert_eq!(v[0].acc, Some([2.0, 4.0, 6.0]));
     assert!((v[0].gyr[0] - 2.0 * std::f64::consts::PI).abs() < 1e-15);
 }
 
