@@ -185,11 +185,18 @@ fn generic_option_errors() {
     assert!(e.to_string().contains("--decimal-comma needs a delimiter other than `,`"), "{e}");
     // Semicolons guessed, decimal comma, skipped preamble lines.
     let o = CsvOptions { decimal_comma: true, skip_rows: 2, ..Default::default() };
-    let (v, _) = read_with("junk\nmore junk\nt;ax;ay;az;gx;gy;gz\n0;1,5;0;0;0;0;0\n0,01;0;0;0;0;0;0\n", Layout::Generic, &o).unwrap();
+    let (v, _) = read_with(
+        "junk\nmore junk\nt;ax;ay;az;gx;gy;gz\n0;1,5;0;0;0;0;0\n0,01;0;0;0;0;0;0\n",
+        Layout::Generic,
+        &o,
+    )
+    .unwrap();
     assert_eq!(v[0].acc, Some([1.5, 0.0, 0.0]));
     assert_eq!(v[1].t, 0.01);
     let o = CsvOptions { header_row: Some(3), ..Default::default() };
-    let (v, _) = read_with("junk\n# x\nt\tax\tay\taz\tgx\tgy\tgz\n0\t1\t2\t3\t4\t5\t6\n", Layout::Generic, &o).unwrap();
+    let (v, _) =
+        read_with("junk\n# x\nt\tax\tay\taz\tgx\tgy\tgz\n0\t1\t2\t3\t4\t5\t6\n", Layout::Generic, &o)
+            .unwrap();
     assert_eq!(v[0].gyr, [4.0, 5.0, 6.0]);
 }
 
