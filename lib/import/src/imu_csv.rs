@@ -221,17 +221,17 @@ pub(crate) fn build_map(
             _ => Err(format!("{what}: `{p}` needs all three of {p}_x, {p}_y, {p}_z")),
         }
     };
+    let gyr = three("gyr")?;
     let acc = match three("acc")? {
         Some(a) if need_acc => Some(a),
         Some(_) => None,
         None if need_acc => {
-            return Err(format!(
-                "{what}: no acc_x, acc_y, acc_z columns (a gyroscope-only file: pass --gyro-only)"
-            ));
+            let hint = if gyr.is_some() { " (a gyroscope-only file: pass --gyro-only)" } else { "" };
+            return Err(format!("{what}: no acc_x, acc_y, acc_z columns{hint}"));
         }
         None => None,
     };
-    let gyr = three("gyr")?.ok_or_else(|| format!("{what}: no gyr_x, gyr_y, gyr_z columns"))?;
+    let gyr = gyr.ok_or_else(|| format!("{what}: no gyr_x, gyr_y, gyr_z columns"))?;
     Ok(ColumnMap {
         t: get("t"),
         index: get("index"),
@@ -1092,7 +1092,12 @@ impl<R: BufRead> ImuCsv<R> {
                 && t <= prev
             {
                 let what = if t == prev { "repeats" } else { "goes back from" };
-                return Err(err(format!("time t = {t} s {what} the previous sample's {prev} s")));
+                let hint = if self.layout == Layout::Vendor(Vendor::Shimmer) {
+                    " (a Unix timestamp is the host's clock at ms resolution: pass --rate HZ to time samples by their count)"
+                } else {
+                    ""
+                };
+                return Err(err(format!("time t = {t} s {what} the previous sample's {prev} s{hint}")));
             }
             self.last_t = Some(t);
         }

@@ -211,3 +211,16 @@ fn time_units_and_separators() {
     assert_eq!(Unit::parse_mag("local_flux"), Some(Unit::Scale(100.0)));
     assert_eq!(rate_from_comments(&["// Update Rate: 60.0Hz".into()]), Some(60.0));
 }
+
+#[test]
+fn shimmer_repeated_host_timestamp_is_refused_with_the_way_out() {
+    // The full devicely file repeats 1.595933810157E12 on its rows 6 and 7.
+    let last = SHIMMER.lines().last().unwrap();
+    let text = format!("{SHIMMER}{last}\n");
+    let e = read_with(&text, Layout::Vendor(Vendor::Shimmer), &CsvOptions::default()).err().unwrap();
+    assert!(e.to_string().starts_with("f.csv:9: time t = 0.077 s repeats"), "{e}");
+    assert!(e.to_string().contains("pass --rate HZ"), "{e}");
+    let o = CsvOptions { rate: Some(51.2), ..Default::default() };
+    let (v, _) = read_with(&text, Layout::Vendor(Vendor::Shimmer), &o).unwrap();
+    assert_eq!(v[5].t, 5.0 / 51.2);
+}
