@@ -1,5 +1,11 @@
 //! IMU samples from CSV files: generic (one header row or none), gaitmap (two header rows
-//! `sensor` / `axis`), and imucal calibration sessions (a `part` region column).
+//! `sensor` / `axis`), imucal calibration sessions (a `part` region column), and vendor
+//! exports whose columns, units and clocks [`crate::imu_vendor`] resolves.
+//!
+//! Lab files come in many dialects, so the table reader takes: a delimiter (`,` `;` tab,
+//! or found from a `sep=X` first line or the header row), decimal commas, comment lines,
+//! skipped preamble rows, a units row (each column's unit string, refused when unknown with
+//! the list of known ones), tick clocks with a given tick rate, and gyroscope-only files.
 //!
 //! Columns are found by their header names (case and `_`/space/`-` ignored:
 //! `acc_x`, `AccX`, `ax`, `gyr_x`, `gyro_x`, `gx`, `mag_x`, `mx`, `t`, `time`, `timestamp`,

@@ -1,5 +1,5 @@
 //! Importers: real recordings (C3D, Vicon Nexus CSV, BROAD .mat, gaitmap and imucal CSV,
-//! generic IMU CSV) into the stream schema of `docs/schema.md`.
+//! generic and vendor IMU CSV) into the stream schema of `docs/schema.md`.
 //!
 //! `mocap-import FILE` writes `{"t", "markers": {name: [x,y,z] m | null}}` per frame (or
 //! `ref_q`/`ref_pos` for rigid-body pose files); `imu-import FILE` writes

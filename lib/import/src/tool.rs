@@ -327,6 +327,19 @@ fn broad_imu<W: Write>(o: &ImuOptions, name: &str, out: &mut Writer<W>) -> Resul
             "--columns, --time, --rate, --regions and --sensor do not apply to .mat files",
         ));
     }
+    if o.delimiter.is_some()
+        || o.decimal_comma
+        || o.comment.is_some()
+        || o.skip_rows > 0
+        || o.header_row.is_some()
+        || o.units_row.is_some()
+        || o.tick_rate.is_some()
+        || o.gyro_only
+    {
+        return Err(Error::usage(
+            "--delimiter, --decimal-comma, --comment, --skip-rows, --header-row, --units-row, --tick-rate and --gyro-only apply to CSV files only",
+        ));
+    }
     let m = mat::Mat::open(&o.file)?;
     let rate = m.scalar("sampling_rate")?;
     if !(rate.is_finite() && rate > 0.0) {
