@@ -1002,19 +1002,20 @@ impl<R: BufRead> ImuCsv<R> {
         if self.xsens_clock
             && self.row == 0
             && let Some(j) = self.map.t
-            && self.cells.get(j).is_none_or(|c| c.is_empty())
+            && self.cells.get(j).is_none_or(|c| c.is_empty() || c.eq_ignore_ascii_case("nan"))
         {
-            // MT Manager leaves SampleTimeFine empty when it was not recorded: time from
-            // PacketCounter at the file's update rate.
+            // MT Manager leaves SampleTimeFine empty (or writes NaN, MT Manager 2022) when it
+            // was not recorded: time from PacketCounter at the file's update rate.
             match (self.map.index, self.rate) {
                 (Some(_), Some(_)) => {
                     self.map.t = None;
                     self.clock = Unwrap { xsens: true, ..Default::default() };
                 }
                 _ => {
-                    return Err(err(
-                        "SampleTimeFine is empty and the file states no update rate: pass --rate HZ".into(),
-                    ));
+                    // A missing flag, not bad data: exit 2 like the other "pass --rate".
+                    return Err(Error::usage(format!(
+                        "{name}:{line_no}: SampleTimeFine is empty (or NaN) and the file states no update rate: pass --rate HZ (the sensor's output rate)"
+                    )));
                 }
             }
         }

@@ -224,3 +224,33 @@ fn shimmer_repeated_host_timestamp_is_refused_with_the_way_out() {
     let (v, _) = read_with(&text, Layout::Vendor(Vendor::Shimmer), &o).unwrap();
     assert_eq!(v[5].t, 5.0 / 51.2);
 }
+
+const MT22_COMMA: &str =
+    include_str!("../../../../testdata/import/xsens/MT2022_ACC_GYRO_ROT_MAT_COMMA_00B42D4B.txt");
+const MT22_SEMI: &str =
+    include_str!("../../../../testdata/import/xsens/MT2022_ACC_GYRO_ROT_MAT_SEMICOLON_00B42D4B.txt");
+const MT22_NAN: &str =
+    include_str!("../../../../testdata/import/xsens/MT2022_ACC_GYRO_ROT_ALL_TAB_NAN_00B42D4B.txt");
+
+#[test]
+fn xsens_mt_manager_2022_delimiters_and_nan() {
+    let x = Layout::Vendor(Vendor::Xsens);
+    for text in [MT22_COMMA, MT22_SEMI, MT22_NAN] {
+        assert_eq!(sniff(text.as_bytes()), Some(Ok(Vendor::Xsens)));
+        // No `Update Rate` comment in MT Manager 2022 and SampleTimeFine NaN or empty.
+        let e = read_with(text, x, &CsvOptions::default()).err().unwrap();
+        assert!(e.to_string().starts_with("f.csv:14: SampleTimeFine is empty (or NaN)"), "{e}");
+    }
+    let o = CsvOptions { rate: Some(100.0), ..Default::default() };
+    let (a, _) = read_with(MT22_COMMA, x, &o).unwrap();
+    let (b, _) = read_with(MT22_SEMI, x, &o).unwrap();
+    assert_eq!(a, b, "the same recording with `,` and `;`");
+    assert_eq!(a.len(), 5);
+    assert_eq!(a[0].acc, Some([0.074225, -0.040975, 9.922524]));
+    assert_eq!(a[4].gyr, [0.002574, 0.006178, -0.001358]);
+    assert_eq!(a[4].t, 0.04);
+    assert_eq!(a[0].mag, None);
+    // The NaN file has Acc_X = NaN in its first row: refused, not imported as a number.
+    let e = read_with(MT22_NAN, x, &o).err().unwrap();
+    assert_eq!(e.to_string(), "f.csv:14: acc_x is not finite (`NaN`)");
+}
