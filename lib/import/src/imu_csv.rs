@@ -547,6 +547,7 @@ fn read_table_head<R: BufRead>(
     o: &CsvOptions,
     comment: Option<&str>,
     units_follow: bool,
+    header_starts: Option<&str>,
 ) -> Result<TableHead> {
     let name = lines.name().to_string();
     if o.header_row.is_some() && o.skip_rows > 0 {
@@ -566,6 +567,11 @@ fn read_table_head<R: BufRead>(
     let mut sep = None;
     let head_line = loop {
         let Some(l) = lines.next_line()? else {
+            if let Some(h) = header_starts
+                && !comments.is_empty()
+            {
+                return Err(Error::data_in(name, format!("no header row starting with `{h}`")));
+            }
             return Err(Error::data_in(name, "empty file (no header or data row)"));
         };
         if o.header_row.is_none() {
@@ -579,9 +585,16 @@ fn read_table_head<R: BufRead>(
                 continue;
             }
             if sep.is_none()
+                && comments.is_empty()
                 && let Some(d) = sep_line(l)
             {
                 sep = Some(d);
+                continue;
+            }
+            if let Some(h) = header_starts
+                && !l.trim_start().starts_with(h)
+            {
+                comments.push(l.to_string()); // metadata before the header
                 continue;
             }
         }
@@ -776,11 +789,13 @@ impl<R: BufRead> ImuCsv<R> {
                 d.map
             }
             _ => {
-                let (comment, units_follow) = match layout {
-                    Layout::Vendor(v) => (v.comment().or(o.comment.as_deref()), v.units_row_follows()),
-                    _ => (o.comment.as_deref(), false),
+                let (comment, units_follow, starts) = match layout {
+                    Layout::Vendor(v) => {
+                        (v.comment().or(o.comment.as_deref()), v.units_row_follows(), v.header_starts())
+                    }
+                    _ => (o.comment.as_deref(), false, None),
                 };
-                let head = read_table_head(&mut lines, o, comment, units_follow)?;
+                let head = read_table_head(&mut lines, o, comment, units_follow, starts)?;
                 delim = head.delim;
                 header_line = head.header_line;
                 let header = head.header.as_deref();

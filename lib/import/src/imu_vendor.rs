@@ -5,7 +5,7 @@
 //! | preset | layout | units | time |
 //! |---|---|---|---|
 //! | `xsens` (MT Manager export) | `//` comment lines, tab (or `,`) delimited, `PacketCounter`, `SampleTimeFine`, `Acc_X`…, `Gyr_X`…, `Mag_X`… | m/s², **rad/s**, a.u. (MTw Awinda User Manual, output table) | `SampleTimeFine` µs ticks, 32-bit wrap; when empty, `PacketCounter` / `// Update Rate:` |
-//! | `xsens-dot` (Xsens DOT CSV) | same names, comma delimited | m/s², **deg/s**, a.u. ≈ 40 µT (DOT User Manual XD0502P §4.2.2, Table 9) | `SampleTimeFine` µs, wraps at 2^32 (§4.2.5) |
+//! | `xsens-dot` (Xsens DOT CSV) | `sep=,`, metadata lines (`DeviceTag:,…`, `OutputRate:,60Hz,…`), blank line, same names, comma delimited | m/s², **deg/s**, a.u. ≈ 40 µT (DOT User Manual XD0502P §4.2.2, Table 9) | `SampleTimeFine` µs, wraps at 2^32 (§4.2.5) |
 //! | `shimmer` (Consensys CSV) | `"sep=X"` line, signal-name row, units row | from the units row (`m/(s^2)`, `deg/s`, `local_flux`, `mSecs`, `ms`) | `…_Timestamp_CAL` (device clock), else `…_Timestamp_Unix_CAL` |
 //! | `blue-trident` (Capture.U CSV) | `unix_timestamp_microsec,time_s,ax_m/s/s,…,gx_deg/s,…` (magnetometer `mx_microT` …) | from the column names | `time_s` |
 //! | `nexus-devices` (Vicon Nexus CSV `Devices` block) | `Devices`, rate, device-name row, column row, units row | from the units row | sample count / the block's rate |
@@ -46,6 +46,15 @@ impl Vendor {
     pub fn comment(self) -> Option<&'static str> {
         match self {
             Vendor::Xsens | Vendor::XsensDot => Some("//"),
+            _ => None,
+        }
+    }
+
+    /// The header row starts with this cell: lines before it are metadata (the Xsens DOT
+    /// logger writes `DeviceTag:,…`, `OutputRate:,60Hz,…`, … lines after `sep=,`).
+    pub fn header_starts(self) -> Option<&'static str> {
+        match self {
+            Vendor::Xsens | Vendor::XsensDot => Some("PacketCounter"),
             _ => None,
         }
     }
@@ -182,11 +191,13 @@ fn shimmer_role(h: &str) -> Option<(&'static str, u8)> {
         .map(|&(_, r, p)| (r, p))
 }
 
-/// Xsens MT Manager states its rate in a comment: `// Update Rate: 100.0Hz`.
+/// The rate an Xsens file states before its header: MT Manager `// Update Rate: 100.0Hz`,
+/// the DOT logger `OutputRate:,60Hz,,,…`.
 pub fn rate_from_comments(comments: &[String]) -> Option<f64> {
     comments.iter().find_map(|c| {
-        let (_, rest) = c.split_once("Update Rate:")?;
-        let v = rest.trim().trim_end_matches("Hz").trim_end_matches("hz").trim();
+        let (_, rest) = c.split_once("Update Rate:").or_else(|| c.split_once("OutputRate:"))?;
+        let v = rest.trim().trim_start_matches(',').split(',').next().unwrap_or("").trim();
+        let v = v.trim_end_matches("Hz").trim_end_matches("hz").trim();
         v.parse::<f64>().ok().filter(|r| r.is_finite() && *r > 0.0)
     })
 }
@@ -360,6 +371,9 @@ pub fn sniff(head: &[u8]) -> Option<std::result::Result<Vendor, String>> {
     }
     if sep_line(l1).is_some() {
         let l2 = lines.next().unwrap_or("");
+        if l2.starts_with("DeviceTag:") {
+            return Some(Ok(Vendor::XsensDot)); // the DOT SDK logger's first metadata line
+        }
         if l2.contains("_CAL") || l2.contains("Shimmer") {
             return Some(Ok(Vendor::Shimmer));
         }

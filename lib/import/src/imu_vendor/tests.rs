@@ -254,3 +254,23 @@ fn xsens_mt_manager_2022_delimiters_and_nan() {
     let e = read_with(MT22_NAN, x, &o).err().unwrap();
     assert_eq!(e.to_string(), "f.csv:14: acc_x is not finite (`NaN`)");
 }
+
+const DOT_LOGGER: &str =
+    include_str!("../../../../testdata/import/xsens-dot/xsens_dot_logger_constructed.csv");
+
+#[test]
+fn xsens_dot_logger_preamble_is_detected_and_skipped() {
+    assert_eq!(sniff(DOT_LOGGER.as_bytes()), Some(Ok(Vendor::XsensDot)));
+    let (a, wa) = read(DOT_LOGGER, Vendor::XsensDot);
+    let (b, _) = read(DOT, Vendor::XsensDot);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.t, x.acc, x.gyr, x.mag), (y.t, y.acc, y.gyr, y.mag));
+        assert_eq!(x.line, y.line + 11, "11 preamble lines");
+    }
+    assert!(wa[0].starts_with("f.csv:16: warning: PacketCounter jumps to 105"), "{wa:?}");
+    assert_eq!(rate_from_comments(&["OutputRate:,60Hz,,,,".into()]), Some(60.0));
+    let no_header = "sep=,\nDeviceTag:,Wrist,,\nOutputRate:,60Hz,,\n";
+    let e = read_with(no_header, Layout::Vendor(Vendor::XsensDot), &CsvOptions::default()).err().unwrap();
+    assert_eq!(e.to_string(), "f.csv: no header row starting with `PacketCounter`");
+}
