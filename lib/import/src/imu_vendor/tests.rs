@@ -274,3 +274,46 @@ fn xsens_dot_logger_preamble_is_detected_and_skipped() {
     let e = read_with(no_header, Layout::Vendor(Vendor::XsensDot), &CsvOptions::default()).err().unwrap();
     assert_eq!(e.to_string(), "f.csv: no header row starting with `PacketCounter`");
 }
+
+/// Every fixture cut at every byte and with bytes replaced by delimiters, line ends, letters
+/// or invalid UTF-8, read with every vendor layout: errors, never a panic.
+#[test]
+fn mutated_fixtures_never_panic() {
+    let all = [MT, MT22_COMMA, MT22_NAN, DOT, DOT_LOGGER, SHIMMER, SHIMMER_TAB, BT, NEXUS];
+    let layouts =
+        [Vendor::Xsens, Vendor::XsensDot, Vendor::Shimmer, Vendor::BlueTrident, Vendor::NexusDevices];
+    let opts = [
+        CsvOptions::default(),
+        CsvOptions { rate: Some(100.0), gyro_only: true, ..Default::default() },
+        CsvOptions {
+            decimal_comma: true,
+            delimiter: Some(';'),
+            sensor: Some("IMU1".into()),
+            ..Default::default()
+        },
+    ];
+    let mut runs = 0usize;
+    for text in all {
+        let b = text.as_bytes();
+        let step = (b.len() / 97).max(1);
+        for i in (0..b.len()).step_by(step) {
+            let mut variants: Vec<Vec<u8>> = vec![b[..i].to_vec()];
+            for c in [b'\t', b',', b';', b'\n', b'x', b'-', 0xff] {
+                let mut m = b.to_vec();
+                m[i] = c;
+                variants.push(m);
+            }
+            for m in &variants {
+                for v in layouts {
+                    for o in &opts {
+                        if let Ok(mut r) = ImuCsv::new(Lines::new(&m[..], "m.csv"), Layout::Vendor(v), o) {
+                            while let Ok(Some(_)) = r.next_sample() {}
+                        }
+                        runs += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(runs > 50_000, "{runs}");
+}
