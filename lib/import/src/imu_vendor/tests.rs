@@ -315,5 +315,5 @@ fn mutated_fixtures_never_panic() {
             }
         }
     }
-    assert!(runs > 50_000, "{runs}");
+    assert_eq!(runs, 111_480);
 }
