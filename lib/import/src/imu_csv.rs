@@ -722,7 +722,7 @@ impl<R: BufRead> ImuCsv<R> {
         let mut stop_at_blank = false;
         let mut header_line = 1;
         let need_acc = !o.gyro_only;
-        let map = match layout {
+        let mut map = match layout {
             Layout::Gaitmap => {
                 let first =
                     lines.next_line()?.ok_or_else(|| Error::data_in(name.clone(), "empty file"))?.to_string();
@@ -833,7 +833,6 @@ impl<R: BufRead> ImuCsv<R> {
             }
         };
         let vendor = matches!(layout, Layout::Vendor(_));
-        let mut map = map;
         if vendor && o.rate.is_some() && map.t.is_some() {
             // A vendor export's own clock is replaced by the sample count at --rate.
             map.t = None;
