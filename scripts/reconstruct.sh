@@ -5,7 +5,7 @@
 #
 # Usage:
 #   scripts/reconstruct.sh --imu IMU.ndjson --mocap MOCAP.ndjson --subject SUBJECT.json|measure \
-#       --cal CAL.json --tasks K --out DIR [--stage all|front|back] [--bin DIR] [--figures] [--label NAME]
+#       --cal CAL.json --tasks K --out DIR [--stage all|front|back] [--bin DIR] [--figures] [--report] [--label NAME]
 #       [--align-flags "..."] [--segment-flags "..."] [--orient-flags "..."] [--zupt-flags "..."]
 #       [--trajopt-flags "..."]
 #       [--true-phases TRUTH.ndjson]
@@ -20,7 +20,8 @@
 #
 # Writes into DIR: trajectories.ndjson (every sample with ref_task, pos_ddi, pos_zupt, pos_rts,
 # pos_mj, pos_opt, pos_opt_rts, pos_opt_imutraj), scores.ndjson (per task, axis and method), table.md, one JSON report per stage
-# (calibrate, align, segment, orient, zupt, trajopt) and, with --figures, figures/*.svg.
+# (calibrate, align, segment, orient, zupt, trajopt), with --figures, figures/*.svg, and with
+# --report, report.html (imutraj-report recording; REPORT_SUBTITLE sets its subtitle).
 # --*-flags replace a stage's flags (word-split). Defaults: segment "--threshold fixed:0.06
 # --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess --phase4-search 10" (tuned on the
 # chapter-3 tuning participants ADL001/003/004 only; --phase4-search finds a fourth phase too weak
@@ -37,6 +38,7 @@ set -euo pipefail
 
 bin=""
 figures=0
+report=0
 label=""
 stage=all
 align_flags=""
@@ -55,6 +57,7 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --bin) bin=$2; shift 2 ;;
     --figures) figures=1; shift ;;
+    --report) report=1; shift ;;
     --label) label=$2; shift 2 ;;
     --stage) stage=$2; shift 2 ;;
     --align-flags) align_flags=$2; shift 2 ;;
@@ -63,7 +66,7 @@ while [ $# -gt 0 ]; do
     --zupt-flags) zupt_flags=$2; shift 2 ;;
     --trajopt-flags) trajopt_flags=$2; shift 2 ;;
     --true-phases) true_phases=$2; shift 2 ;;
-    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     *) echo "reconstruct.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -130,5 +133,8 @@ if [ "$figures" = 1 ]; then
     --out "$out/figures/task1_trajectory.svg" "$out/trajectories.ndjson"
   "$bin/score" plot velocity --task 1 --est ZUPT=vel_zupt --out "$out/figures/task1_velocity.svg" \
     "$out/trajectories.ndjson"
+fi
+if [ "$report" = 1 ]; then
+  "$bin/imutraj-report" recording "$out" --out "$out/report.html" ${REPORT_SUBTITLE:+--subtitle "$REPORT_SUBTITLE"}
 fi
 echo "reconstruct: $label: $(grep -c . "$out/trajectories.ndjson") samples -> $out" >&2
