@@ -97,7 +97,11 @@ fn span(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
-fn svg(w: u32, h: u32, draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>) -> Result<String, String> {
+fn svg(
+    w: u32,
+    h: u32,
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<String, String> {
     register_fonts();
     let mut s = String::new();
     {
@@ -114,12 +118,17 @@ fn svg(w: u32, h: u32, draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Res
 pub fn segmentation(t: &[f64], omega: &[f64], seg: Option<&Value>, caption: &str) -> Result<String, String> {
     let pts = minmax(t, omega, OMEGA_BUCKETS);
     let th = seg.and_then(|s| s.get("threshold_rad_s")).and_then(Value::as_f64);
-    let tasks: Vec<&Value> =
-        seg.and_then(|s| s.get("tasks")).and_then(Value::as_array).map(|a| a.iter().collect()).unwrap_or_default();
+    let tasks: Vec<&Value> = seg
+        .and_then(|s| s.get("tasks"))
+        .and_then(Value::as_array)
+        .map(|a| a.iter().collect())
+        .unwrap_or_default();
     let corr_t: Vec<f64> = seg
         .and_then(|s| s.get("corrections"))
         .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(|c| c.get("onset_s").or_else(|| c.get("t")).and_then(Value::as_f64)).collect())
+        .map(|a| {
+            a.iter().filter_map(|c| c.get("onset_s").or_else(|| c.get("t")).and_then(Value::as_f64)).collect()
+        })
         .unwrap_or_default();
     svg(1100, 340, |root| {
         let root = root.titled(caption, ("sans-serif", 18)).map_err(pe)?;
@@ -184,14 +193,22 @@ pub fn segmentation(t: &[f64], omega: &[f64], seg: Option<&Value>, caption: &str
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
         if let Some(th) = th {
             let red = RGBColor(213, 94, 0);
-            c.draw_series(LineSeries::new([(xr.start, th), (xr.end, th)], ShapeStyle::from(&red).stroke_width(2)))
-                .map_err(pe)?
-                .label(format!("threshold {th:.3} rad/s"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], ShapeStyle::from(&red).stroke_width(2)));
+            c.draw_series(LineSeries::new(
+                [(xr.start, th), (xr.end, th)],
+                ShapeStyle::from(&red).stroke_width(2),
+            ))
+            .map_err(pe)?
+            .label(format!("threshold {th:.3} rad/s"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], ShapeStyle::from(&red).stroke_width(2))
+            });
         }
         for &ct in &corr_t {
-            c.draw_series(LineSeries::new([(ct, yr.start), (ct, yr.end)], ShapeStyle::from(&MAGENTA).stroke_width(2)))
-                .map_err(pe)?;
+            c.draw_series(LineSeries::new(
+                [(ct, yr.start), (ct, yr.end)],
+                ShapeStyle::from(&MAGENTA).stroke_width(2),
+            ))
+            .map_err(pe)?;
         }
         c.configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
@@ -241,9 +258,16 @@ pub fn task(d: &TaskData, methods: &[String], caption: &str) -> Result<String, S
     // (legend, colour, width, positions, speeds) of each curve, decimated.
     type C = (String, RGBColor, u32, Vec<Option<[f64; 3]>>, Vec<Option<f64>>);
     let pick = |v: &[Option<[f64; 3]>]| -> Vec<Option<[f64; 3]>> { idx.iter().map(|&i| v[i]).collect() };
-    let speed = |v: &[Option<[f64; 3]>]| -> Vec<Option<f64>> { idx.iter().map(|&i| v[i].map(|v| norm(&v))).collect() };
-    let mut curves: Vec<C> =
-        vec![("reference (mocap)".into(), REF_COLOR, 3, pick(&d.reference), speed(&velocity(&d.t, &d.reference)))];
+    let speed = |v: &[Option<[f64; 3]>]| -> Vec<Option<f64>> {
+        idx.iter().map(|&i| v[i].map(|v| norm(&v))).collect()
+    };
+    let mut curves: Vec<C> = vec![(
+        "reference (mocap)".into(),
+        REF_COLOR,
+        3,
+        pick(&d.reference),
+        speed(&velocity(&d.t, &d.reference)),
+    )];
     for (k, m) in methods.iter().enumerate() {
         let Some(p) = d.pos.get(k) else { continue };
         if p.iter().all(Option::is_none) {
@@ -264,7 +288,9 @@ pub fn task(d: &TaskData, methods: &[String], caption: &str) -> Result<String, S
         let names = ["x", "y", "z"];
         for k in 0..4 {
             let area = if k < 3 { &panels[k] } else { &bottom };
-            let val = |c: &C, i: usize| -> Option<f64> { if k < 3 { c.3[i].map(|v| 100.0 * v[k]) } else { c.4[i] } };
+            let val = |c: &C, i: usize| -> Option<f64> {
+                if k < 3 { c.3[i].map(|v| 100.0 * v[k]) } else { c.4[i] }
+            };
             let yr = span(curves.iter().flat_map(|c| (0..ts.len()).filter_map(move |i| val(c, i))));
             let yr = if k == 0 { yr.start..yr.end + 0.45 * (yr.end - yr.start) } else { yr };
             let yr = if k == 3 { 0.0f64.min(yr.start)..yr.end } else { yr };
@@ -314,7 +340,8 @@ pub fn task(d: &TaskData, methods: &[String], caption: &str) -> Result<String, S
                 for run in runs.into_iter().filter(|r| !r.is_empty()) {
                     let a = c.draw_series(LineSeries::new(run, style)).map_err(pe)?;
                     if first && k == 0 {
-                        a.label(cv.0.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                        a.label(cv.0.clone())
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
                     }
                     first = false;
                 }

@@ -12,10 +12,16 @@
 //! against the mocap reference with the phases shaded.
 
 pub mod fig;
+pub mod index;
 pub mod load;
+pub mod summary;
+
+pub use index::{relative, render_index};
+use summary::compact;
+pub use summary::{Cell, Flag, error_cells, flags, mean_std};
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::Value;
 
@@ -60,155 +66,15 @@ figure{margin:.4em 0 1.2em}figure svg{max-width:100%;height:auto;display:block;b
 figcaption{font-size:.85em;color:#555}.sw{display:inline-block;width:1.6em;height:.35em;vertical-align:middle;margin-right:.3em}\
 nav a{margin-right:.8em}footer{margin-top:2em;font-size:.8em;color:#777}";
 
-fn num(v: Option<&Value>, digits: usize) -> String {
+pub(crate) fn num(v: Option<&Value>, digits: usize) -> String {
     match v.and_then(Value::as_f64) {
         Some(x) if x.is_finite() => format!("{x:.digits$}"),
         _ => "–".into(),
     }
 }
 
-fn get<'a>(v: Option<&'a Value>, path: &[&str]) -> Option<&'a Value> {
+pub(crate) fn get<'a>(v: Option<&'a Value>, path: &[&str]) -> Option<&'a Value> {
     path.iter().try_fold(v?, |v, k| v.get(*k))
-}
-
-/// Mean and sample standard deviation (n − 1).
-pub fn mean_std(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    let s = if x.len() > 1 { (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
-    (m, s)
-}
-
-/// One cell of the error table: tasks, mean ± std of the MAE over tasks (cm) and
-/// mean MAE / mean ROM · 100 (thesis §3.4, one subject).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cell {
-    pub n: usize,
-    pub mean_cm: f64,
-    pub std_cm: f64,
-    pub pct: f64,
-}
-
-/// Error cells per method (fields of [`Recording::methods`]) and axis (x, y, z, norm) from
-/// the `task` rows of scores.ndjson.
-pub fn error_cells(rec: &Recording) -> Vec<(String, [Option<Cell>; 4])> {
-    let axes = ["x", "y", "z", "norm"];
-    rec.methods
-        .iter()
-        .map(|m| {
-            let cells = axes.map(|a| {
-                let rows: Vec<&Value> = rec
-                    .scores
-                    .iter()
-                    .filter(|r| {
-                        r.get("row").and_then(Value::as_str) == Some("task")
-                            && r.get("method").and_then(Value::as_str) == Some(m)
-                            && r.get("axis").and_then(Value::as_str) == Some(a)
-                    })
-                    .collect();
-                let cm: Vec<f64> = rows.iter().filter_map(|r| r.get("mae_cm").and_then(Value::as_f64)).collect();
-                if cm.is_empty() {
-                    return None;
-                }
-                let mae: Vec<f64> = rows.iter().filter_map(|r| r.get("mae_m").and_then(Value::as_f64)).collect();
-                let rom: Vec<f64> = rows.iter().filter_map(|r| r.get("rom_m").and_then(Value::as_f64)).collect();
-                let (mean_cm, std_cm) = mean_std(&cm);
-                let pct = 100.0 * mean_std(&mae).0 / mean_std(&rom).0;
-                Some(Cell { n: cm.len(), mean_cm, std_cm, pct })
-            });
-            (m.clone(), cells)
-        })
-        .collect()
-}
-
-/// One thing a stage flagged or skipped: (stage, task, why).
-pub type Flag = (String, Option<i64>, String);
-
-fn compact(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        v => v.to_string(),
-    }
-}
-
-/// Everything the stage reports and the score rows flag, skip or correct, with the reason
-/// they give.
-pub fn flags(rec: &Recording) -> Vec<Flag> {
-    let mut out: Vec<Flag> = Vec::new();
-    let non_empty = |v: Option<&Value>| v.is_some_and(|v| !(v.is_null() || v.as_array().is_some_and(|a| a.is_empty())));
-    if let Some(seg) = rec.reports.get("segment") {
-        for (k, what) in [
-            ("corrections", "correction"),
-            ("corrected_tasks", "corrected tasks"),
-            ("incomplete_tasks", "incomplete tasks (fewer than four phases)"),
-            ("suspect_tasks", "suspect tasks"),
-            ("time_gaps", "time gaps in the stream"),
-        ] {
-            if non_empty(seg.get(k)) {
-                out.push(("segment".into(), None, format!("{what}: {}", compact(&seg[k]))));
-            }
-        }
-    }
-    if let Some(al) = rec.reports.get("align") {
-        if get(Some(al), &["pairing", "decided"]).and_then(Value::as_bool) == Some(false) {
-            out.push(("align".into(), None, "pairing check undecided".into()));
-        }
-        for k in ["imu_gaps", "gap_frames", "sat_frames"] {
-            if al.get(k).and_then(Value::as_f64).is_some_and(|x| x > 0.0) {
-                out.push(("align".into(), None, format!("{k}: {}", compact(&al[k]))));
-            }
-        }
-    }
-    for (stage, rep) in &rec.reports {
-        for t in rep.get("tasks").and_then(Value::as_array).into_iter().flatten() {
-            let task = t.get("task").and_then(Value::as_i64);
-            let mut push = |w: String| out.push((stage.clone(), task, w));
-            if non_empty(t.get("skipped")) {
-                push(format!("skipped: {}", compact(&t["skipped"])));
-            }
-            if non_empty(t.get("warnings")) {
-                push(format!("warnings: {}", compact(&t["warnings"])));
-            }
-            if t.get("converged").and_then(Value::as_bool) == Some(false) {
-                push("solver did not converge".into());
-            }
-            if t.get("incomplete").and_then(Value::as_bool) == Some(true) {
-                push("incomplete (fewer than four phases)".into());
-            }
-            if non_empty(t.get("dropped")) {
-                push(format!("dropped movements: {}", compact(&t["dropped"])));
-            }
-            for k in ["open_intervals", "saturated_samples"] {
-                if t.get(k).and_then(Value::as_f64).is_some_and(|x| x > 0.0) {
-                    push(format!("{k}: {}", compact(&t[k])));
-                }
-            }
-        }
-    }
-    for r in &rec.scores {
-        let kind = r.get("row").and_then(Value::as_str).unwrap_or("");
-        let task = r.get("task").and_then(Value::as_i64);
-        if kind == "skipped" || kind == "excluded" {
-            let m = r.get("method").and_then(Value::as_str).map(label).unwrap_or_default();
-            let why = r.get("reason").or_else(|| r.get("why")).map(compact).unwrap_or_default();
-            out.push(("score".into(), task, format!("{kind} {m}: {why}")));
-        }
-        if kind == "task"
-            && r.get("residual_flag").and_then(Value::as_bool) == Some(true)
-            && r.get("axis").and_then(Value::as_str) == Some("x")
-            && rec.methods.first().map(String::as_str) == r.get("method").and_then(Value::as_str)
-        {
-            out.push((
-                "score".into(),
-                task,
-                format!(
-                    "residual reference speed at phase boundaries {} m/s (thesis §3.5)",
-                    num(r.get("residual_task_mps"), 5)
-                ),
-            ));
-        }
-    }
-    out
 }
 
 fn kv(h: &mut String, rows: &[(&str, String)]) {
@@ -223,7 +89,7 @@ fn figure(h: &mut String, svg: std::result::Result<String, String>, caption: &st
     match svg {
         Ok(s) => {
             // plotters writes an XML declaration-free <svg> element: inline it as is.
-            let _ = write!(h, "<figure>{s}<figcaption>{}</figcaption></figure>\n", esc(caption));
+            let _ = writeln!(h, "<figure>{s}<figcaption>{}</figcaption></figure>", esc(caption));
         }
         Err(e) => {
             let _ = writeln!(h, "<p class=\"bad\">figure not drawn: {}</p>", esc(&e));
@@ -231,7 +97,7 @@ fn figure(h: &mut String, svg: std::result::Result<String, String>, caption: &st
     }
 }
 
-fn page_head(h: &mut String, title: &str, o: &Options) {
+pub(crate) fn page_head(h: &mut String, title: &str, o: &Options) {
     let _ = write!(
         h,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
@@ -241,7 +107,12 @@ fn page_head(h: &mut String, title: &str, o: &Options) {
         esc(title)
     );
     if let Some(s) = &o.subtitle {
-        let _ = write!(h, "<span class=\"badge\">{}</span></h1>\n<p class=\"sub\">Data {}.</p>\n", esc(s), esc(s));
+        let _ = write!(
+            h,
+            "<span class=\"badge\">{}</span></h1>\n<p class=\"sub\">Data {}.</p>\n",
+            esc(s),
+            esc(s)
+        );
     } else {
         h.push_str("</h1>\n");
     }
@@ -262,7 +133,11 @@ fn cell(c: Option<Cell>) -> (String, String) {
 }
 
 fn method_cell(m: &str) -> String {
-    format!("<td><span class=\"sw\" style=\"background:{}\"></span>{}</td>", fig::css(fig::colour(m)), esc(&label(m)))
+    format!(
+        "<td><span class=\"sw\" style=\"background:{}\"></span>{}</td>",
+        fig::css(fig::colour(m)),
+        esc(&label(m))
+    )
 }
 
 /// The outcome columns of /work/notes/outcomes-schema.md (`score outcomes`): (key, header).
@@ -299,9 +174,11 @@ fn outcomes_table(h: &mut String, rows: &[Value]) {
         );
         for (k, _) in OUTCOME_COLS {
             let v = match (k, r.get(k)) {
-                ("rom_m", Some(Value::Array(a))) => {
-                    a.iter().map(|x| x.as_f64().map(|x| format!("{:.1}", 100.0 * x)).unwrap_or("–".into())).collect::<Vec<_>>().join(", ")
-                }
+                ("rom_m", Some(Value::Array(a))) => a
+                    .iter()
+                    .map(|x| x.as_f64().map(|x| format!("{:.1}", 100.0 * x)).unwrap_or("–".into()))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 ("movement_units", v) => num(v, 0),
                 ("time_to_peak_pct", v) => num(v, 1),
                 (_, v) => num(v, 3),
@@ -373,7 +250,11 @@ pub fn render_recording(rec: &Recording, o: &Options) -> String {
                     format!(
                         "{}{}",
                         num(get(al, &["drift_ppm"]), 1),
-                        if get(al, &["drift_estimated"]).and_then(Value::as_bool) == Some(true) { " (estimated)" } else { "" }
+                        if get(al, &["drift_estimated"]).and_then(Value::as_bool) == Some(true) {
+                            " (estimated)"
+                        } else {
+                            ""
+                        }
                     ),
                 ),
                 ("peak correlation", num(get(al, &["peak_correlation"]), 4)),
@@ -441,13 +322,27 @@ pub fn render_recording(rec: &Recording, o: &Options) -> String {
                 ("threshold (rad/s)", num(s.get("threshold_rad_s"), 4)),
                 ("Ω max (rad/s)", num(s.get("omega_max_rad_s"), 3)),
                 ("threshold rule", get(Some(s), &["params", "threshold"]).map(compact).unwrap_or("–".into())),
-                ("movements", s.get("movements").and_then(Value::as_array).map(|a| a.len().to_string()).unwrap_or("–".into())),
-                ("tasks", s.get("tasks").and_then(Value::as_array).map(|a| a.len().to_string()).unwrap_or("–".into())),
+                (
+                    "movements",
+                    s.get("movements")
+                        .and_then(Value::as_array)
+                        .map(|a| a.len().to_string())
+                        .unwrap_or("–".into()),
+                ),
+                (
+                    "tasks",
+                    s.get("tasks")
+                        .and_then(Value::as_array)
+                        .map(|a| a.len().to_string())
+                        .unwrap_or("–".into()),
+                ),
                 (
                     "corrections made",
                     match s.get("corrections").and_then(Value::as_array) {
                         Some(a) if a.is_empty() => "none".into(),
-                        Some(a) => format!("{}: {}", a.len(), a.iter().map(compact).collect::<Vec<_>>().join("; ")),
+                        Some(a) => {
+                            format!("{}: {}", a.len(), a.iter().map(compact).collect::<Vec<_>>().join("; "))
+                        }
                         None => "–".into(),
                     },
                 ),
@@ -470,7 +365,14 @@ red: threshold; grey bands: tasks (T1…); coloured bands: dynamic phases 1–4;
                 .and_then(Value::as_array)
                 .into_iter()
                 .flatten()
-                .map(|p| format!("P{} {}–{}", text(&p["phase"]), num(p.get("onset_s"), 2), num(p.get("offset_s"), 2)))
+                .map(|p| {
+                    format!(
+                        "P{} {}–{}",
+                        text(&p["phase"]),
+                        num(p.get("onset_s"), 2),
+                        num(p.get("offset_s"), 2)
+                    )
+                })
                 .collect();
             let _ = writeln!(
                 h,
@@ -479,7 +381,11 @@ red: threshold; grey bands: tasks (T1…); coloured bands: dynamic phases 1–4;
                 num(t.get("onset_s"), 2),
                 num(t.get("offset_s"), 2),
                 esc(&ph.join(", ")),
-                if t.get("incomplete").and_then(Value::as_bool) == Some(true) { "<span class=\"bad\">yes</span>" } else { "no" }
+                if t.get("incomplete").and_then(Value::as_bool) == Some(true) {
+                    "<span class=\"bad\">yes</span>"
+                } else {
+                    "no"
+                }
             );
         }
         h.push_str("</table>\n");
@@ -533,7 +439,9 @@ red: threshold; grey bands: tasks (T1…); coloured bands: dynamic phases 1–4;
     // ------------------------------------------------------------ outcomes
     h.push_str("<h2 id=\"outcomes\">Clinical outcomes</h2>\n");
     match &rec.outcomes {
-        None => h.push_str("<p>No outcomes.ndjson in this recording (written by <code>score outcomes</code>).</p>\n"),
+        None => h.push_str(
+            "<p>No outcomes.ndjson in this recording (written by <code>score outcomes</code>).</p>\n",
+        ),
         Some(rows) if rows.is_empty() => h.push_str("<p>outcomes.ndjson has no rows.</p>\n"),
         Some(rows) => {
             outcomes_table(&mut h, rows);
@@ -551,97 +459,17 @@ differences of the position. Coloured bands: dynamic phases P1–P4.</p>\n",
     for d in &rec.tasks {
         let _ = writeln!(h, "<h3 id=\"task{}\">Task {}</h3>", d.task, d.task);
         let base = format!("Task {}: position and speed", d.task);
-        figure(&mut h, fig::task(d, &rec.methods, &caption(&base, o)), &format!("{base}, {} samples.", d.t.len()));
-    }
-    let _ = write!(h, "<footer>Written by imutraj-report from {}.</footer>\n</body></html>\n", esc(&rec.dir.display().to_string()));
-    h
-}
-
-/// Path of `target` relative to the directory `from` (both made absolute), for links.
-pub fn relative(target: &Path, from: &Path) -> PathBuf {
-    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    let (t, f) = (abs(target), abs(from));
-    let tc: Vec<_> = t.components().collect();
-    let fc: Vec<_> = f.components().collect();
-    let common = tc.iter().zip(&fc).take_while(|(a, b)| a == b).count();
-    let mut p = PathBuf::new();
-    for _ in common..fc.len() {
-        p.push("..");
-    }
-    for c in &tc[common..] {
-        p.push(c);
-    }
-    p
-}
-
-/// The cohort index: one row per recording with a link to its report, its per-method
-/// ‖·‖ error and what was flagged or skipped. `out` is the index file (links are relative to
-/// its directory).
-pub fn render_index(recs: &[Recording], out: &Path, o: &Options) -> String {
-    let title = o.title.clone().unwrap_or_else(|| "imutraj cohort index".into());
-    let mut h = String::new();
-    page_head(&mut h, &title, o);
-    let mut methods: Vec<String> = Vec::new();
-    for r in recs {
-        for m in &r.methods {
-            if !methods.contains(m) {
-                methods.push(m.clone());
-            }
-        }
-    }
-    let base = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let _ = writeln!(h, "<p>{} recordings. Cells: mean absolute error ‖·‖ (cm) over the recording's tasks, and % of ROM.</p>", recs.len());
-    h.push_str("<table><tr><th>recording</th><th>subject</th><th>trial</th><th>delay (s)</th><th>correlation</th><th>tasks</th>");
-    for m in &methods {
-        let _ = write!(h, "<th><span class=\"sw\" style=\"background:{}\"></span>{}</th>", fig::css(fig::colour(m)), esc(&label(m)));
-    }
-    h.push_str("<th>flagged / skipped</th></tr>\n");
-    for r in recs {
-        let link = relative(&r.dir.join("report.html"), base);
-        let cells = error_cells(r);
-        let al = r.reports.get("align");
-        let tasks = r
-            .reports
-            .get("segment")
-            .and_then(|s| s.get("tasks"))
-            .and_then(Value::as_array)
-            .map(|a| a.len().to_string())
-            .unwrap_or("–".into());
-        let _ = write!(
-            h,
-            "<tr><td><a href=\"{}\">{}</a></td><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>",
-            esc(&link.to_string_lossy()),
-            esc(&r.name),
-            esc(r.subject.as_deref().unwrap_or("–")),
-            esc(r.trial.as_deref().unwrap_or("–")),
-            num(get(al, &["delay_s"]), 3),
-            num(get(al, &["peak_correlation"]), 3),
-            tasks
+        figure(
+            &mut h,
+            fig::task(d, &rec.methods, &caption(&base, o)),
+            &format!("{base}, {} samples.", d.t.len()),
         );
-        for m in &methods {
-            let c = cells.iter().find(|(f, _)| f == m).and_then(|(_, c)| c[3]);
-            match c {
-                Some(c) => {
-                    let _ = write!(h, "<td class=\"n\">{:.2} ({:.1} %)</td>", c.mean_cm, c.pct);
-                }
-                None => h.push_str("<td class=\"n\">–</td>"),
-            }
-        }
-        let fl = flags(r);
-        if fl.is_empty() {
-            h.push_str("<td class=\"ok\">none</td></tr>\n");
-        } else {
-            let mut stages: Vec<String> = Vec::new();
-            for (s, _, w) in &fl {
-                let k = format!("{s}: {}", w.split(':').next().unwrap_or(w));
-                if !stages.contains(&k) {
-                    stages.push(k);
-                }
-            }
-            let _ = writeln!(h, "<td class=\"bad\">{} ({})</td></tr>", fl.len(), esc(&stages.join("; ")));
-        }
     }
-    h.push_str("</table>\n<footer>Written by imutraj-report index.</footer>\n</body></html>\n");
+    let _ = write!(
+        h,
+        "<footer>Written by imutraj-report from {}.</footer>\n</body></html>\n",
+        esc(&rec.dir.display().to_string())
+    );
     h
 }
 
@@ -650,7 +478,10 @@ pub fn write(out: Option<&Path>, html: &str) -> Result<()> {
     use std::io::Write;
     match out.filter(|p| p.as_os_str() != "-") {
         Some(p) => std::fs::write(p, html).map_err(|e| Error::io(p.display().to_string(), &e)),
-        None => std::io::stdout().lock().write_all(html.as_bytes()).map_err(|e| Error::io(imutraj_core::cli::STDOUT, &e)),
+        None => std::io::stdout()
+            .lock()
+            .write_all(html.as_bytes())
+            .map_err(|e| Error::io(imutraj_core::cli::STDOUT, &e)),
     }
 }
 

@@ -90,7 +90,8 @@ pub fn read_rows(path: &Path) -> Result<Vec<Value>> {
         if line.trim().is_empty() {
             continue;
         }
-        let v: Value = serde_json::from_str(line).map_err(|e| Error::data_at(name.clone(), i + 1, e.to_string()))?;
+        let v: Value =
+            serde_json::from_str(line).map_err(|e| Error::data_at(name.clone(), i + 1, e.to_string()))?;
         if !v.is_object() {
             return Err(Error::data_at(name.clone(), i + 1, "a row must be a JSON object"));
         }
@@ -113,7 +114,10 @@ pub fn load_summary(dir: &Path) -> Result<Recording> {
     }
     let mut rec = Recording {
         dir: dir.to_path_buf(),
-        name: dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string()),
+        name: dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| dir.display().to_string()),
         ..Default::default()
     };
     let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -219,7 +223,8 @@ pub fn load(dir: &Path) -> Result<Recording> {
         let p = seg.get("params");
         let order = p.and_then(|p| p.get("order")).and_then(Value::as_u64).unwrap_or(4) as usize;
         let cut = p.and_then(|p| p.get("cutoff_hz")).and_then(Value::as_f64).unwrap_or(1.5);
-        let lp = Lowpass::butter(order, cut, fs).map_err(|e| e.in_input(dir.join("segment.json").display().to_string()))?;
+        let lp = Lowpass::butter(order, cut, fs)
+            .map_err(|e| e.in_input(dir.join("segment.json").display().to_string()))?;
         rec.omega = imutraj_segment::dynamos::omega(&gyr, &lp)?;
     } else {
         rec.omega = gyr.iter().map(|g| (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt()).collect();

@@ -4,6 +4,7 @@
 use super::*;
 use crate::load::{Recording, TaskData};
 use serde_json::json;
+use std::path::PathBuf;
 
 /// Two tasks, two methods; MAE (cm) of ZUPT on x: 1 and 3 (mean 2, sample std √2),
 /// ROM 0.1 and 0.3 m → % ROM = mean(0.01, 0.03) / mean(0.1, 0.3) · 100 = 10.
@@ -40,7 +41,11 @@ fn recording() -> Recording {
             let r: Vec<Option<[f64; 3]>> = tt.iter().map(|t| Some([0.1 * t, 0.0, 0.05 * t])).collect();
             TaskData {
                 task,
-                phase: tt.iter().enumerate().map(|(i, _)| Some(if (100..300).contains(&i) { 1 } else { 0 })).collect(),
+                phase: tt
+                    .iter()
+                    .enumerate()
+                    .map(|(i, _)| Some(if (100..300).contains(&i) { 1 } else { 0 }))
+                    .collect(),
                 pos: vec![r.clone(), r.iter().map(|v| v.map(|v| [v[0] + 0.01, v[1], v[2]])).collect()],
                 vel: vec![Some(vec![Some([0.1, 0.0, 0.05]); 400]), None],
                 reference: r,
@@ -79,7 +84,10 @@ fn svgs(html: &str) -> Vec<&str> {
 fn escaping() {
     assert_eq!(esc("<a href=\"x\">&'</a>"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;&lt;/a&gt;");
     let rec = recording();
-    let h = render_recording(&rec, &Options { title: Some("T <b>".into()), subtitle: Some("simulated & co".into()) });
+    let h = render_recording(
+        &rec,
+        &Options { title: Some("T <b>".into()), subtitle: Some("simulated & co".into()) },
+    );
     assert!(!h.contains("<script>"), "the skip reason must be escaped");
     assert!(h.contains("phase &lt;script&gt;alert(1)&lt;/script&gt; &amp; &quot;x&quot;"));
     assert!(h.contains("<title>T &lt;b&gt;</title>") && h.contains("simulated &amp; co"));
@@ -89,7 +97,9 @@ fn escaping() {
 fn every_section_is_present_and_the_svg_is_well_formed() {
     let rec = recording();
     let h = render_recording(&rec, &Options { subtitle: Some("simulated".into()), ..Default::default() });
-    for id in ["recording", "alignment", "segmentation", "errors", "flags", "outcomes", "tasks", "task1", "task2"] {
+    for id in
+        ["recording", "alignment", "segmentation", "errors", "flags", "outcomes", "tasks", "task1", "task2"]
+    {
         assert!(h.contains(&format!("id=\"{id}\"")), "section {id} missing");
     }
     assert!(h.starts_with("<!DOCTYPE html>") && h.trim_end().ends_with("</html>"));
@@ -98,10 +108,14 @@ fn every_section_is_present_and_the_svg_is_well_formed() {
     for s in &figs {
         let doc = roxmltree::Document::parse(s).expect("well-formed SVG");
         assert_eq!(doc.root_element().tag_name().name(), "svg");
-        assert!(doc.descendants().filter(|n| n.has_tag_name("polyline") || n.has_tag_name("path")).count() > 2);
+        assert!(
+            doc.descendants().filter(|n| n.has_tag_name("polyline") || n.has_tag_name("path")).count() > 2
+        );
     }
     // Units on the axes, method names in legends, the subtitle on the figures.
-    for want in ["Ω (rad/s)", "time (s)", "position x (cm)", "speed (m/s)", "ZUPT", "optimised", "(simulated)"] {
+    for want in
+        ["Ω (rad/s)", "time (s)", "position x (cm)", "speed (m/s)", "ZUPT", "optimised", "(simulated)"]
+    {
         assert!(h.contains(want), "missing {want:?}");
     }
     // The whole page in the whole-HTML parser sense: no stray `<` from data.
