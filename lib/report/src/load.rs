@@ -90,8 +90,11 @@ pub fn read_rows(path: &Path) -> Result<Vec<Value>> {
         if line.trim().is_empty() {
             continue;
         }
-        let v: Value =
-            serde_json::from_str(line).map_err(|e| Error::data_at(name.clone(), i + 1, e.to_string()))?;
+        let v: Value = serde_json::from_str(line).map_err(|e| {
+            let msg = e.to_string();
+            let msg = msg.rsplit_once(" at line ").map(|(m, _)| m.to_owned()).unwrap_or(msg);
+            Error::data_at(name.clone(), i + 1, msg)
+        })?;
         if !v.is_object() {
             return Err(Error::data_at(name.clone(), i + 1, "a row must be a JSON object"));
         }
