@@ -30,6 +30,7 @@ CH3_TASKS ?= 10
 # The thesis's BlueBuddy (LSM9DS1) modelled from its datasheet: BLE losses, turn-on bias that
 # differs from the calibration session's, mounting offsets (docs/imu-sim.md).
 CH3_NOISE ?= bluebuddy
+CH3_SUBTITLE := synthesised from real kinematics
 CH3_PARTICIPANTS ?= ADL005 ADL007 ADL008
 CH3_DATA := testdata/ue_adl
 CH3_SIM := $(CH3)/sim
@@ -46,7 +47,7 @@ ch3_others = $(filter-out $(1),$(filter $(shell echo $(1) | cut -c1-8)%,$(CH3_RE
 
 chapter3: build
 	@$(MAKE) --no-print-directory -j$(CH3_JOBS) chapter3-recordings
-	@$(MAKE) --no-print-directory $(CH3)/README.md
+	@$(MAKE) --no-print-directory $(CH3)/README.md $(CH3)/index.html
 
 chapter3-tune: build
 	@$(MAKE) --no-print-directory chapter3 CH3=$(or $(CH3_TUNE),results/chapter3_tune) CH3_PARTICIPANTS="ADL001 ADL003 ADL004"
@@ -142,6 +143,7 @@ CH3_SUBJECTS ?= 11
 CH3_TRIALS ?= 3
 CH3_TASKS ?= 25
 CH3_NOISE ?= typical
+CH3_SUBTITLE := simulated
 CH3_SIM := $(CH3)/sim
 
 ch3_two = $(shell printf '%02d' $(1))
@@ -153,7 +155,7 @@ CH3_TRAJ := $(foreach r,$(CH3_RECS),$(CH3)/recordings/$(r)/trajectories.ndjson)
 
 chapter3: build
 	@$(MAKE) --no-print-directory -j$(CH3_JOBS) chapter3-recordings
-	@$(MAKE) --no-print-directory $(CH3)/README.md
+	@$(MAKE) --no-print-directory $(CH3)/README.md $(CH3)/index.html
 
 chapter3-recordings: $(CH3_TRAJ)
 
@@ -185,4 +187,13 @@ $(CH3)/recordings/%/trajectories.ndjson: $(CH3)/recordings/%/zupt.ndjson $$(CH3)
 $(CH3)/README.md: $(CH3_TRAJ) scripts/chapter3_report.sh
 	@IMUTRAJ_BIN=$(RELEASE) scripts/chapter3_report.sh --source synthetic --tasks $(CH3_TASKS) $(CH3) $(CH3_NOISE) $(CH3_SEED) $(CH3_TRAJ)
 endif
+
+# HTML reports (issue 21 item 1, docs/report.md): one per recording, and the cohort's index.
+CH3_REPORTS := $(patsubst %/trajectories.ndjson,%/report.html,$(CH3_TRAJ))
+chapter3-recordings: $(CH3_REPORTS)
+$(CH3)/recordings/%/report.html: $(CH3)/recordings/%/trajectories.ndjson
+	@$(RELEASE)/imutraj-report recording $(CH3)/recordings/$* --subtitle "$(CH3_SUBTITLE)" --out $@.tmp && mv $@.tmp $@
+$(CH3)/index.html: $(CH3_REPORTS)
+	@$(RELEASE)/imutraj-report index $(patsubst %/report.html,%,$(CH3_REPORTS)) --title "Chapter 3 cohort: $(CH3)" \
+	  --subtitle "$(CH3_SUBTITLE)" --out $@
 BENCHES += chapter3

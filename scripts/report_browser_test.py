@@ -12,7 +12,7 @@
    console message is a defect) and on an uncaught exception. A negative control, a page that
    calls console.error, must be caught, so the check can fail.
 3. Dumps the DOM Chromium built (it must hold the sections, 1 + 2 figures, no parser-recovered
-   stray text) and takes a screenshot in a tall window, then checks its layout from the pixels:
+   stray text), compares the error table with score's table.md, and takes a screenshot in a tall window, then checks its layout from the pixels:
    the content's height and width in a range, the page not blank, and ink (non-white pixels)
    in the bands where the figures are.
 
@@ -154,6 +154,13 @@ def main():
     size = os.path.getsize(report)
     check("report size < 2 MB", size < 2_000_000, f"{size} bytes")
     url = "file://" + os.path.abspath(report)
+    # The error table against score's own Markdown table (a peer output): every "mean ± std"
+    # cell and (one subject) every % ROM cell of table.md must be in the report.
+    html = open(report).read()
+    table = open(os.path.join(os.path.dirname(report), "table.md")).read()
+    rows = [l for l in table.splitlines() if l.startswith("| ") and "±" in l]
+    missing = [c.strip() for l in rows for c in l.split("|")[3:-1] if c.strip() and f">{c.strip()}<" not in html]
+    check("error table equals score's table.md", rows and not missing, f"{len(rows)} rows, missing {missing[:5]}")
 
     # Negative control: the console check must catch a console.error.
     bad = os.path.join(a.work, "bad.html")

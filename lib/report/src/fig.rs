@@ -293,7 +293,16 @@ pub fn task(d: &TaskData, methods: &[String], caption: &str) -> Result<String, S
             };
             let yr = span(curves.iter().flat_map(|c| (0..ts.len()).filter_map(move |i| val(c, i))));
             let yr = if k == 0 { yr.start..yr.end + 0.45 * (yr.end - yr.start) } else { yr };
-            let yr = if k == 3 { 0.0f64.min(yr.start)..yr.end } else { yr };
+            // Speed: scaled to the reference's peak (×1.6) so a method's spike at a task's end
+            // (a jump of its position) does not flatten every profile; higher values are
+            // clipped to the top of the panel.
+            let ref_peak = (0..ts.len()).filter_map(|i| curves[0].4[i]).fold(0.0, f64::max);
+            let yr = if k == 3 {
+                0.0..if ref_peak > 0.0 { (1.6 * ref_peak).min(yr.end) } else { yr.end }
+            } else {
+                yr
+            };
+            let top = yr.end;
             let mut c = ChartBuilder::on(area)
                 .margin(6)
                 .x_label_area_size(if k >= 2 { 36 } else { 22 })
@@ -332,7 +341,7 @@ pub fn task(d: &TaskData, methods: &[String], caption: &str) -> Result<String, S
                 let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
                 for (i, &t) in ts.iter().enumerate() {
                     match val(cv, i) {
-                        Some(v) => runs.last_mut().into_iter().for_each(|r| r.push((t, v))),
+                        Some(v) => runs.last_mut().into_iter().for_each(|r| r.push((t, v.min(top)))),
                         None => runs.push(Vec::new()),
                     }
                 }

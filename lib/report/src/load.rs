@@ -75,6 +75,8 @@ pub struct Recording {
     pub tasks: Vec<TaskData>,
     /// Samples in trajectories.ndjson.
     pub samples: usize,
+    /// No scores.ndjson (reconstruct.sh's back stage did not run).
+    pub unscored: bool,
 }
 
 fn read_value(path: &Path) -> Result<Value> {
@@ -109,10 +111,10 @@ pub fn load_summary(dir: &Path) -> Result<Recording> {
         return Err(Error::usage(format!("{}: not a directory", dir.display())));
     }
     let scores_path = dir.join("scores.ndjson");
-    if !scores_path.is_file() {
+    if !scores_path.is_file() && !dir.join("trajectories.ndjson").is_file() {
         return Err(Error::data_in(
             dir.display().to_string(),
-            "no scores.ndjson: not a recording written by scripts/reconstruct.sh",
+            "neither scores.ndjson nor trajectories.ndjson: not a recording written by scripts/reconstruct.sh",
         ));
     }
     let mut rec = Recording {
@@ -137,7 +139,12 @@ pub fn load_summary(dir: &Path) -> Result<Recording> {
             rec.reports.insert(stem, read_value(&p)?);
         }
     }
-    rec.scores = read_rows(&scores_path)?;
+    // A recording the back stage did not run on (no body measurements) has no scores: its
+    // report still shows the alignment, the segmentation and the flags.
+    rec.unscored = !scores_path.is_file();
+    if !rec.unscored {
+        rec.scores = read_rows(&scores_path)?;
+    }
     let out = dir.join("outcomes.ndjson");
     if out.is_file() {
         rec.outcomes = Some(read_rows(&out)?);

@@ -74,6 +74,9 @@ pub(crate) fn compact(v: &Value) -> String {
 /// they give.
 pub fn flags(rec: &Recording) -> Vec<Flag> {
     let mut out: Vec<Flag> = Vec::new();
+    if rec.unscored {
+        out.push(("score".into(), None, "not scored: no scores.ndjson (the back stage did not run)".into()));
+    }
     let non_empty =
         |v: Option<&Value>| v.is_some_and(|v| !(v.is_null() || v.as_array().is_some_and(|a| a.is_empty())));
     if let Some(seg) = rec.reports.get("segment") {

@@ -66,6 +66,7 @@ fn recording() -> Recording {
         omega,
         tasks,
         samples: 1000,
+        unscored: false,
     }
 }
 
@@ -173,4 +174,14 @@ fn index_links_each_report_relative_to_the_index() {
     assert!(h.contains("1.00 (5.0 %)") && h.contains("2.00 (10.0 %)"));
     assert!(h.contains("class=\"bad\">4 ("));
     assert_eq!(relative(Path::new("/a/b/c/r.html"), Path::new("/a/x")), PathBuf::from("../b/c/r.html"));
+}
+
+#[test]
+fn an_unscored_recording_says_so() {
+    let mut rec = recording();
+    rec.scores.clear();
+    rec.methods.clear();
+    rec.unscored = true;
+    let h = render_recording(&rec, &Options::default());
+    assert!(h.contains("No task was scored.") && h.contains("not scored: no scores.ndjson"));
 }
