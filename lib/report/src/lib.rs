@@ -60,7 +60,7 @@ h1{font-size:1.6em;margin:.2em 0}h2{font-size:1.25em;border-bottom:2px solid #00
 h3{font-size:1.05em;margin:1.2em 0 .3em}.sub{color:#555;margin:0 0 .6em}\
 .badge{display:inline-block;background:#e69f00;color:#000;border-radius:3px;padding:0 .5em;font-size:.85em;margin-left:.4em}\
 table{border-collapse:collapse;margin:.4em 0 1em;font-size:.88em}th,td{border:1px solid #ccc;padding:2px 7px}\
-th{background:#f2f2f2;text-align:left}td.n{text-align:right;font-variant-numeric:tabular-nums}\
+th{background:#f2f2f2;text-align:left}td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}\
 .kv td:first-child{color:#555}.ok{color:#009e73}.bad{color:#d55e00;font-weight:bold}\
 figure{margin:.4em 0 1.2em}figure svg{max-width:100%;height:auto;display:block;border:1px solid #eee}\
 figcaption{font-size:.85em;color:#555}.sw{display:inline-block;width:1.6em;height:.35em;vertical-align:middle;margin-right:.3em}\

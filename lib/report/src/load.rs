@@ -160,6 +160,16 @@ pub fn load_summary(dir: &Path) -> Result<Recording> {
             rec.trial = r.get("trial").filter(|v| !v.is_null()).map(text);
         }
     }
+    // Unscored: subject and trial from the stream's first record.
+    let traj = dir.join("trajectories.ndjson");
+    if rec.subject.is_none() && traj.is_file() {
+        let mut r = cli::reader(Some(&traj))?;
+        if let Some(s) = r.next_record()? {
+            let label = |k: &str| s.raw(k).filter(|v| *v != "null").map(|v| v.trim_matches('"').to_owned());
+            rec.subject = label("subject");
+            rec.trial = label("trial");
+        }
+    }
     Ok(rec)
 }
 
