@@ -37,7 +37,10 @@ pub fn run(tool: &'static str, body: impl FnOnce() -> Result<()>) -> ExitCode {
         let loc = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
         eprintln!("{tool}: internal error (a bug, please report it): {msg}{loc}");
     }));
-    match body() {
+    crate::progress::start(tool);
+    let result = body();
+    crate::progress::clear();
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.kind == Kind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {

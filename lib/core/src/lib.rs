@@ -17,6 +17,7 @@ pub mod error;
 pub mod gap;
 pub mod lines;
 pub mod number;
+pub mod progress;
 pub mod schema;
 pub mod spill;
 pub mod stream;

@@ -121,6 +121,14 @@ pub fn flags(rec: &Recording) -> Vec<Flag> {
             if non_empty(t.get("dropped")) {
                 push(format!("dropped movements: {}", compact(&t["dropped"])));
             }
+            // zupt's IMU-only verdict (docs/zupt.md, "Residual check").
+            if t.get("doubtful").and_then(Value::as_bool) == Some(true) {
+                push(format!(
+                    "doubtful (IMU only): residual velocity {} m/s, rest motion {} m/s",
+                    num(t.get("max_residual_velocity"), 3),
+                    num(t.get("rest_motion"), 3)
+                ));
+            }
             for k in ["open_intervals", "saturated_samples"] {
                 if t.get(k).and_then(Value::as_f64).is_some_and(|x| x > 0.0) {
                     push(format!("{k}: {}", compact(&t[k])));

@@ -32,7 +32,11 @@ fn recording() -> Recording {
                "tasks":[{"task":1,"onset_s":1.0,"offset_s":4.0,"phases":[{"phase":1,"onset_s":1.5,"offset_s":2.5}]},
                         {"task":2,"onset_s":5.0,"offset_s":8.0,"incomplete":true,"phases":[]}]}),
     );
-    reports.insert("zupt".into(), json!({"tasks":[{"task":2,"skipped":"gap in task 2"}]}));
+    reports.insert(
+        "zupt".into(),
+        json!({"tasks":[{"task":1,"doubtful":true,"max_residual_velocity":0.1234,"rest_motion":0.004},
+                        {"task":2,"skipped":"gap in task 2"}]}),
+    );
     let t: Vec<f64> = (0..1000).map(|i| i as f64 * 0.01).collect();
     let omega: Vec<f64> = t.iter().map(|t| (t * 3.0).sin().abs()).collect();
     let tasks = (1..=2)
@@ -145,10 +149,13 @@ fn flags_name_stage_task_and_reason() {
     let rec = recording();
     let f = flags(&rec);
     assert!(f.iter().any(|(s, t, w)| s == "zupt" && *t == Some(2) && w.contains("gap in task 2")));
+    assert!(f.iter().any(|(s, t, w)| s == "zupt"
+        && *t == Some(1)
+        && w.contains("doubtful (IMU only): residual velocity 0.123")));
     assert!(f.iter().any(|(s, t, w)| s == "segment" && t.is_none() && w.contains("incomplete tasks")));
     assert!(f.iter().any(|(s, _, w)| s == "segment" && w.starts_with("incomplete (")));
     assert!(f.iter().any(|(s, t, w)| s == "score" && *t == Some(2) && w.starts_with("skipped optimised")));
-    assert_eq!(f.len(), 4, "{f:?}");
+    assert_eq!(f.len(), 5, "{f:?}");
 }
 
 #[test]
@@ -172,7 +179,7 @@ fn index_links_each_report_relative_to_the_index() {
     let h = render_index(std::slice::from_ref(&rec), Path::new("rec/index.html"), &Options::default());
     assert!(h.contains("href=\"ADL009DL1/report.html\""), "{h}");
     assert!(h.contains("1.00 (5.0 %)") && h.contains("2.00 (10.0 %)"));
-    assert!(h.contains("class=\"bad\">4 ("));
+    assert!(h.contains("class=\"bad\">5 ("));
     assert_eq!(relative(Path::new("/a/b/c/r.html"), Path::new("/a/x")), PathBuf::from("../b/c/r.html"));
 }
 

@@ -80,6 +80,9 @@ impl<R: BufRead> Reader<R> {
                 return Ok(None);
             }
             self.line_no += 1;
+            if self.line_no.is_multiple_of(crate::progress::TICK_LINES) {
+                crate::progress::tick(&self.name, self.line_no);
+            }
             if self.buf.last() == Some(&b'\n') {
                 self.buf.pop();
                 if self.buf.last() == Some(&b'\r') {
