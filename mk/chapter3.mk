@@ -45,9 +45,28 @@ ch3_others = $(filter-out $(1),$(filter $(shell echo $(1) | cut -c1-8)%,$(CH3_RE
 .PHONY: chapter3 chapter3-recordings chapter3-tune
 .PRECIOUS: $(CH3_SIM)/%/meta.json $(CH3)/recordings/%/zupt.ndjson $(CH3)/subjects/%.json
 
+# Disk (issue 21 item 4): once the README, the reports and the index are written, the streams
+# they came from (the sessions, zupt.ndjson, trajectories.ndjson: ~2.9 GB for 31 sessions) are
+# removed, unless KEEP=1; scores, tables, figures, stage reports and report.html stay. A later
+# `make chapter3` is then a no-op until an input, a script or a tool is newer than the stamp
+# $(CH3)/.compacted (then everything is rebuilt from the embedded trials).
+KEEP ?=
+CH3_TOOLS := $(addprefix $(RELEASE)/,imu-sim imu-calibrate vicon-align dynamos-segment orient zupt trajopt score imutraj-report)
+ch3_fresh = test -f $(CH3)/.compacted && test -z "$$(find $(CH3_DATA) scripts mk $(CH3_TOOLS) -newer $(CH3)/.compacted 2>/dev/null | head -1)"
+
 chapter3: build
-	@$(MAKE) --no-print-directory -j$(CH3_JOBS) chapter3-recordings
-	@$(MAKE) --no-print-directory $(CH3)/README.md $(CH3)/index.html
+	@if [ -z "$(KEEP)" ] && $(ch3_fresh); then \
+	  echo "chapter3: $(CH3) is up to date (its streams were removed after use; make chapter3 KEEP=1 keeps them)"; \
+	else rm -f $(CH3)/.compacted; \
+	  $(MAKE) --no-print-directory -j$(CH3_JOBS) chapter3-recordings && \
+	  $(MAKE) --no-print-directory $(CH3)/README.md $(CH3)/index.html && \
+	  if [ -z "$(KEEP)" ]; then $(MAKE) --no-print-directory chapter3-compact; fi; fi
+
+.PHONY: chapter3-compact
+chapter3-compact:
+	@rm -rf $(CH3_SIM) $(CH3)/recordings/*/zupt.ndjson $(CH3)/recordings/*/trajectories.ndjson
+	@touch $(CH3)/.compacted
+	@echo "chapter3: $(CH3) holds $$(du -sh $(CH3) | cut -f1) (streams removed; KEEP=1 keeps them)"
 
 chapter3-tune: build
 	@$(MAKE) --no-print-directory chapter3 CH3=$(or $(CH3_TUNE),results/chapter3_tune) CH3_PARTICIPANTS="ADL001 ADL003 ADL004"

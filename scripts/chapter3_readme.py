@@ -61,12 +61,33 @@ def pct_of(summ, method, axis):
 summ = summaries(f"{d}/summary_by_subject.ndjson")
 
 
+def imu_check_line(line):
+    """zupt's IMU-only verdict (docs/zupt.md, "Residual check"): the count, the recordings, and
+    the ZUPT error of the named tasks beside the others', from scores.ndjson."""
+    head = line.split(" (residual", 1)[0].rstrip(".")
+    named, errs = {}, {True: {}, False: {}}
+    for r in rows_of(f"{d}/scores.ndjson"):
+        if r.get("row") != "task" or r.get("imu_doubtful") is None or r["method"] != "pos_zupt":
+            continue
+        if r["imu_doubtful"]:
+            rec = r["input"].split("/")[-2]
+            named[rec] = named.get(rec, 0) + (r["axis"] == "x")
+        errs[r["imu_doubtful"]].setdefault(r["axis"], []).append(r["mae_cm"])
+    def mean(v):
+        return " / ".join(f"{sum(v[a]) / len(v[a]):.2f}" for a in "xyz") if v.get("x") else "–"
+    recs = ", ".join(f"{k} ({v})" for k, v in sorted(named.items()))
+    return (f"{head}{': ' + recs if recs else ''}. ZUPT error of the named tasks {mean(errs[True])} cm, "
+            f"of the others {mean(errs[False])} cm (x / y / z); nothing is excluded.")
+
+
 def short_skips(text):
     """score lists every skipped (task, method) pair; the README gives the count (score.log has them)."""
     out = []
     for line in text.splitlines():
         if line.startswith("Skipped "):
             line = line.split(":", 1)[0] + " (a task without four phases or without body measurements has no `pos_mj`/`pos_opt`; `score.log` lists them)."
+        if line.startswith("IMU check "):
+            line = imu_check_line(line)
         out.append(line)
     return "\n".join(out) + "\n"
 

@@ -70,7 +70,7 @@ while [ $# -gt 0 ]; do
     --trajopt-flags) trajopt_flags=$2; shift 2 ;;
     --true-phases) true_phases=$2; shift 2 ;;
     --true-orientation) true_orientation=$2; shift 2 ;;
-    -h|--help) sed -n '2,39p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,38p' "$0"; exit 0 ;;
     *) echo "reconstruct.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
