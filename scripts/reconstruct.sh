@@ -9,10 +9,15 @@
 #       [--align-flags "..."] [--segment-flags "..."] [--orient-flags "..."] [--zupt-flags "..."]
 #       [--trajopt-flags "..."]
 #       [--true-phases TRUTH.ndjson] [--true-orientation TRUTH.ndjson]
+#       [--cluster O,X,Y] [--subject-label S] [--trial-label T]
 #
 # Inputs are streams in the imutraj schema (docs/schema.md): convert lab files first with
-# `imu-import` and `mocap-import` (C3D, Vicon Nexus CSV, device CSV, MATLAB files). CAL.json
-# comes from `imu-calibrate fit` on a calibration session; SUBJECT.json holds h1, h2, h3 (m),
+# `imu-import` and `mocap-import` (C3D, Vicon Nexus CSV, device CSV, MATLAB files); a file
+# that is not such a stream is refused before anything runs. CAL.json comes from
+# `imu-calibrate fit` on a calibration session (`--cal none`: a factory-calibrated sensor,
+# used as it is); `--cluster O,X,Y` names the cluster's markers (vicon-align --cluster);
+# `--subject-label`/`--trial-label` label a stream that has no `subject`/`trial` (the scores'
+# per-subject rows need them); SUBJECT.json holds h1, h2, h3 (m),
 # typed from a tape measure or derived with `trajopt measure`; `--subject measure` derives them
 # from this recording's own mocap reference (the thesis used per-subject means over all trials:
 # run `--stage front` for each trial, `trajopt measure DIR*/zupt.ndjson > subject.json`, then
@@ -50,6 +55,9 @@ zupt_flags="--method rts"
 trajopt_flags=""
 true_phases=""
 true_orientation=""
+cluster=""
+subject_label=""
+trial_label=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --imu) imu=$2; shift 2 ;;
@@ -70,7 +78,10 @@ while [ $# -gt 0 ]; do
     --trajopt-flags) trajopt_flags=$2; shift 2 ;;
     --true-phases) true_phases=$2; shift 2 ;;
     --true-orientation) true_orientation=$2; shift 2 ;;
-    -h|--help) sed -n '2,38p' "$0"; exit 0 ;;
+    --cluster) cluster=$2; shift 2 ;;
+    --subject-label) subject_label=$2; shift 2 ;;
+    --trial-label) trial_label=$2; shift 2 ;;
+    -h|--help) sed -n '2,43p' "$0"; exit 0 ;;
     *) echo "reconstruct.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -86,10 +97,50 @@ done
 if [ -z "$bin" ]; then bin="$(cd "$(dirname "$0")/.." && pwd)/target/release"; fi
 label=${label:-${imu:-$out}}
 mkdir -p "$out"
+# No temporary file outlives a failed run.
+trap 'rm -f "$out/zupt.ndjson.tmp" "$out/trajectories.ndjson.tmp"' EXIT
+
+# A stream is NDJSON: refuse anything else before the pipe starts, naming the converter.
+check_stream() { # FILE ROLE CONVERTER
+  local first
+  first=$(head -c 4096 "$1" 2> /dev/null | head -n 1 || true)
+  if [ ! -f "$1" ]; then echo "reconstruct.sh: $1: no such file (--$2)" >&2; exit 2; fi
+  case "$first" in
+    "{"*) ;;
+    *) echo "reconstruct.sh: $1: not an imutraj stream (its first line is not a JSON object): convert it with $3 first" >&2; exit 1 ;;
+  esac
+}
+if [ "$stage" != back ]; then
+  check_stream "$imu" imu "imu-import"
+  check_stream "$mocap" mocap "mocap-import"
+  if [ "$cal" != none ] && [ ! -f "$cal" ]; then echo "reconstruct.sh: $cal: no such file (--cal; none for a factory-calibrated sensor)" >&2; exit 2; fi
+fi
+if [ -n "$cluster" ]; then align_flags="--cluster $cluster $align_flags"; fi
+# Labels for a stream without them, after `t` (a stream that has them keeps its own).
+for l in "$subject_label" "$trial_label"; do
+  if [ -n "$l" ] && ! [[ "$l" =~ ^[A-Za-z0-9_.-]+$ ]]; then
+    echo "reconstruct.sh: label \`$l\`: letters, digits, _ . - only (--subject-label, --trial-label)" >&2; exit 2
+  fi
+done
+label_stream() {
+  local add="" first
+  first=$(head -n 1 "$imu")
+  if [ -n "$subject_label" ] && [[ "$first" != *'"subject":'* ]]; then
+    if [[ "$subject_label" =~ ^[0-9]+$ ]]; then add+=",\"subject\":$subject_label"; else add+=",\"subject\":\"$subject_label\""; fi
+  fi
+  if [ -n "$trial_label" ] && [[ "$first" != *'"trial":'* ]]; then add+=",\"trial\":\"$trial_label\""; fi
+  if [ -n "$add" ]; then sed -E "s/^(\{\"t\":[^,}]*)/\1${add}/" "$imu"; else cat "$imu"; fi
+}
+calibrate() {
+  if [ "$cal" = none ]; then
+    echo '{"tool": "imu-calibrate", "cal": "none", "note": "factory-calibrated sensor: used as it is"}' > "$out/calibrate.json"
+    cat
+  else "$bin/imu-calibrate" apply --cal "$cal" --report "$out/calibrate.json"; fi
+}
 
 # One shell pipe of the tools: each stage adds its own fields and passes the rest through.
 if [ "$stage" != back ]; then
-  "$bin/imu-calibrate" apply --cal "$cal" --report "$out/calibrate.json" < "$imu" \
+  label_stream | calibrate \
     | "$bin/vicon-align" --mocap "$mocap" $align_flags --report "$out/align.json" \
     | "$bin/dynamos-segment" --tasks "$tasks" $segment_flags --report "$out/segment.json" \
     | if [ -n "$true_phases" ]; then python3 "$(dirname "$0")/true_phases.py" "$true_phases"; else cat; fi \
