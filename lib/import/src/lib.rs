@@ -157,6 +157,8 @@ pub struct MocapOptions {
     pub keep_prefix: bool,
     pub units: Option<String>,
     pub rate: Option<f64>,
+    /// `.mat`: the recording to read (path, `name` field or 1-based index).
+    pub record: Option<String>,
 }
 
 /// Flags of `imu-import`.
@@ -173,6 +175,8 @@ pub struct ImuOptions {
     pub mag_unit: Option<String>,
     pub regions: Option<PathBuf>,
     pub sensor: Option<String>,
+    /// `.mat`: the recording to read (path, `name` field or 1-based index).
+    pub record: Option<String>,
 }
 
 #[cfg(test)]

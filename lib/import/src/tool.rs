@@ -77,6 +77,9 @@ pub fn mocap_import_with<W: Write>(
             }
         },
     };
+    if o.record.is_some() && format != MocapFormat::BroadMat {
+        return Err(Error::usage("--record applies to .mat files only"));
+    }
     let mut rec_buf = Vec::with_capacity(1024);
     let mut pts = Vec::new();
     match format {
@@ -139,7 +142,8 @@ pub fn mocap_import_with<W: Write>(
             }
         }
         MocapFormat::BroadMat => {
-            let m = mat::Mat::open(path)?;
+            let mut m = mat::Mat::open(path)?;
+            m.select(o.record.as_deref())?;
             let rate = m.scalar("sampling_rate")?;
             if !(rate.is_finite() && rate > 0.0) {
                 return Err(Error::data_in(name, format!("sampling_rate is {rate}")));
@@ -218,6 +222,9 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             }
         },
     };
+    if o.record.is_some() && format != ImuFormat::BroadMat {
+        return Err(Error::usage("--record applies to .mat files only"));
+    }
     if format == ImuFormat::BroadMat {
         return broad_imu(o, &name, out);
     }
@@ -295,7 +302,8 @@ fn broad_imu<W: Write>(o: &ImuOptions, name: &str, out: &mut Writer<W>) -> Resul
             "--columns, --time, --rate, --regions and --sensor do not apply to .mat files",
         ));
     }
-    let m = mat::Mat::open(&o.file)?;
+    let mut m = mat::Mat::open(&o.file)?;
+    m.select(o.record.as_deref())?;
     let rate = m.scalar("sampling_rate")?;
     if !(rate.is_finite() && rate > 0.0) {
         return Err(Error::data_in(name, format!("sampling_rate is {rate}")));

@@ -49,6 +49,10 @@ struct Args {
     /// gaitmap: the sensor to read (left_sensor, right_sensor).
     #[arg(long)]
     sensor: Option<String>,
+    /// .mat: the recording to read when the file holds a struct (array) of them: its path
+    /// (data(2), S.R2G_01), its `name` field, or its 1-based index in the listing.
+    #[arg(long, value_name = "NAME")]
+    record: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -66,6 +70,7 @@ fn main() -> ExitCode {
             mag_unit: a.mag_unit,
             regions: a.regions,
             sensor: a.sensor,
+            record: a.record,
         };
         imutraj_import::tool::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
     })

@@ -33,6 +33,10 @@ struct Args {
     /// Frame rate in Hz, for marker CSVs that do not store it.
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
+    /// .mat: the recording to read when the file holds a struct (array) of them: its path
+    /// (data(2), S.R2G_01), its `name` field, or its 1-based index in the listing.
+    #[arg(long, value_name = "NAME")]
+    record: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -45,6 +49,7 @@ fn main() -> ExitCode {
             keep_prefix: a.keep_prefix,
             units: a.units,
             rate: a.rate,
+            record: a.record,
         };
         imutraj_import::tool::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
