@@ -27,6 +27,8 @@
 
 use std::io::{Read, Seek, SeekFrom};
 
+pub mod streams;
+
 /// Processor (number) format of a C3D file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Processor {
@@ -127,6 +129,14 @@ pub struct Info {
     pub analog_channels: usize,
     /// ANALOG:RATE, Hz, when present.
     pub analog_rate: Option<f64>,
+    /// Analog channels and their conversion (`None` when the frames hold no analog data).
+    /// `Ok(None)` when the frames hold no analog data; `Err` names an inconsistent ANALOG
+    /// group (only `--analog` needs it, so the markers of such a file still import).
+    pub analog: Result<Option<AnalogInfo>, Error>,
+    /// The ROTATION group (rigid-body poses); `Err` as for `analog`.
+    pub rotation: Result<Option<RotationInfo>, Error>,
+    /// Frames the header counts (ezc3d's rule), when [`Info::n_frames`] differs from it.
+    pub header_frames: Option<usize>,
     /// Byte offset of the first frame.
     pub data_offset: u64,
     /// Bytes per frame.
@@ -150,6 +160,50 @@ impl Info {
     pub fn units_per_metre(&self) -> Option<f64> {
         unit_factor(&self.units)
     }
+}
+
+/// The analog part of each frame (C3D.org User Guide, "Analog data"; ANALOG group).
+///
+/// A frame holds `samples_per_frame` analog samples, each one value per channel (sample
+/// major). The value in the channel's unit is `(raw − OFFSET[c]) × SCALE[c] × GEN_SCALE`
+/// (raw: int16, or uint16 when ANALOG:FORMAT is `UNSIGNED`; float32 in a float file), the
+/// rule ezc3d applies too.
+#[derive(Debug, Clone)]
+pub struct AnalogInfo {
+    /// Channels (header word 3 / samples per frame).
+    pub channels: usize,
+    /// Samples per point frame (header word 10).
+    pub samples_per_frame: usize,
+    /// ANALOG:RATE, or the point rate × samples per frame when absent.
+    pub rate: f64,
+    /// ANALOG:LABELS (LABELS2 …), one per channel (`A1`, `A2`, … where missing).
+    pub labels: Vec<String>,
+    /// ANALOG:SCALE per channel (1 when absent).
+    pub scale: Vec<f64>,
+    /// ANALOG:OFFSET per channel (0 when absent).
+    pub offset: Vec<f64>,
+    /// ANALOG:GEN_SCALE (1 when absent).
+    pub gen_scale: f64,
+    /// ANALOG:UNITS per channel (empty where absent).
+    pub units: Vec<String>,
+    /// ANALOG:FORMAT is `UNSIGNED`.
+    pub unsigned: bool,
+}
+
+/// The ROTATION group: rigid-body poses stored after the point data (the layout ezc3d
+/// reads, written by Theia3D): from block ROTATION:DATA_START, for each point frame,
+/// RATIO sub-frames of USED poses, each a 4×4 homogeneous matrix as 16 float32 in
+/// column-major order followed by a float32 reliability (negative: no pose).
+#[derive(Debug, Clone)]
+pub struct RotationInfo {
+    /// ROTATION:USED.
+    pub used: usize,
+    /// ROTATION:RATIO (or ROTATION:RATE / point rate), sub-frames per point frame.
+    pub ratio: usize,
+    /// ROTATION:LABELS (`R1`, … where missing).
+    pub labels: Vec<String>,
+    /// Byte offset of the first pose.
+    pub data_offset: u64,
 }
 
 /// Units per metre for a length unit name (`mm` 1000, `cm` 100, `m` 1); `None` when
@@ -232,6 +286,7 @@ impl<R: Read + Seek> Reader<R> {
         let hdr_last = w(5) as u32;
         let hdr_scale = fl(7);
         let hdr_data_block = w(9) as u64;
+        let hdr_spf = w(10) as usize;
         let hdr_rate = fl(11);
 
         // Parameter section: as many blocks as it says, but never past the file's end.
@@ -279,8 +334,12 @@ impl<R: Read + Seek> Reader<R> {
         if !rate.is_finite() || rate <= 0.0 {
             return Err(format!("bad C3D: frame rate is {rate} Hz"));
         }
-        // Frames: header words 4–5 (16-bit), or the 32-bit TRIAL:ACTUAL_*_FIELD when longer.
-        let mut n_frames = if hdr_last >= hdr_first { (hdr_last - hdr_first + 1) as usize } else { 0 };
+        // Frames: header words 4–5 (16-bit) as ezc3d counts them — both 1-based, but a 0
+        // is taken as "0-based by mistake" and kept (ezc3d `Header::read`), so first 0 /
+        // last N is N frames, not N + 1 — or the 32-bit TRIAL:ACTUAL_*_FIELD when longer.
+        let (f0, l0) = (hdr_first.saturating_sub(1), hdr_last.saturating_sub(1));
+        let mut n_frames =
+            if l0 >= f0 && (hdr_points > 0 || hdr_analog > 0) { (l0 - f0 + 1) as usize } else { 0 };
         let field32 = |n: &str| match find("TRIAL", n).map(|q| &q.value) {
             Some(Value::Numbers(v)) if v.len() >= 2 => {
                 let lo = (v[0] as i64).rem_euclid(65536);
@@ -296,11 +355,11 @@ impl<R: Read + Seek> Reader<R> {
         {
             n_frames = (b - a + 1) as usize;
         }
+        let point_frames = num("POINT", "FRAMES").map(|f| if f < 0.0 { f + 65536.0 } else { f } as usize);
         if n_frames == 0
-            && let Some(f) = num("POINT", "FRAMES")
+            && let Some(f) = point_frames
         {
-            let f = if f < 0.0 { f + 65536.0 } else { f };
-            n_frames = f as usize;
+            n_frames = f;
         }
         let data_block = if hdr_data_block > 0 {
             hdr_data_block
@@ -319,12 +378,24 @@ impl<R: Read + Seek> Reader<R> {
             .checked_mul(frame_bytes as u64)
             .and_then(|b| b.checked_add(data_offset))
             .ok_or_else(|| "bad C3D: data size overflows".to_string())?;
+        let mut header_frames = None;
         if needed > len {
             let have =
                 if frame_bytes == 0 { 0 } else { len.saturating_sub(data_offset) / frame_bytes as u64 };
-            return Err(format!(
-                "truncated C3D: {n_frames} frames of {frame_bytes} bytes from byte {data_offset} need {needed} bytes, the file has {len} (only {have} whole frames)"
-            ));
+            // The header counts more frames than the file holds but POINT:FRAMES fits (an
+            // Optotrak export): ezc3d reads frames until the file ends, which gives the
+            // POINT:FRAMES count; a file shorter than both is truncated.
+            match point_frames {
+                Some(f) if f < n_frames && (f as u64) <= have => {
+                    header_frames = Some(n_frames);
+                    n_frames = f;
+                }
+                _ => {
+                    return Err(format!(
+                        "truncated C3D: {n_frames} frames of {frame_bytes} bytes from byte {data_offset} need {needed} bytes, the file has {len} (only {have} whole frames)"
+                    ));
+                }
+            }
         }
         if frame_bytes == 0 && n_frames > 0 {
             return Err("bad C3D: frames hold no points and no analog data".into());
@@ -345,6 +416,8 @@ impl<R: Read + Seek> Reader<R> {
         let analog_channels =
             num("ANALOG", "USED").map(|u| if u < 0.0 { u + 65536.0 } else { u } as usize).unwrap_or(0);
         let analog_rate = num("ANALOG", "RATE").filter(|r| r.is_finite() && *r > 0.0);
+        let analog = analog_info(&params, hdr_analog, hdr_spf, rate, analog_rate);
+        let rotation = rotation_info(&params, rate);
 
         let info = Info {
             processor,
@@ -359,6 +432,9 @@ impl<R: Read + Seek> Reader<R> {
             analog_per_frame: hdr_analog,
             analog_channels,
             analog_rate,
+            analog,
+            rotation,
+            header_frames,
             data_offset,
             frame_bytes,
             params,
@@ -392,6 +468,86 @@ impl<R: Read + Seek> Reader<R> {
             v[1],
             v[2]
         )
+    }
+
+    /// The analog samples of the frame last read by [`Reader::next_frame`], converted to the
+    /// channels' units (see [`AnalogInfo`]), sample-major: `out[s · channels + c]`.
+    pub fn analog(&self, a: &AnalogInfo, out: &mut Vec<f64>) {
+        out.clear();
+        let p = self.info.processor;
+        let word = if self.info.is_float() { 4 } else { 2 };
+        let b = &self.buf[self.info.n_points * 4 * word..];
+        for s in 0..a.samples_per_frame {
+            for c in 0..a.channels {
+                let o = (s * a.channels + c) * word;
+                let raw = if word == 4 {
+                    p.f32([b[o], b[o + 1], b[o + 2], b[o + 3]]) as f64
+                } else if a.unsigned {
+                    p.u16([b[o], b[o + 1]]) as f64
+                } else {
+                    p.i16([b[o], b[o + 1]]) as f64
+                };
+                out.push((raw - a.offset[c]) * a.scale[c] * a.gen_scale);
+            }
+        }
+    }
+
+    /// Position the reader at the rotation data and check that it fits in the file: then
+    /// [`Reader::next_pose_subframe`] reads one sub-frame at a time.
+    pub fn start_rotations(&mut self, r: &RotationInfo) -> Result<(), Error> {
+        let len = self.src.seek(SeekFrom::End(0)).map_err(|e| format!("cannot seek: {e}"))?;
+        let need = (self.info.n_frames as u64)
+            .checked_mul(r.ratio as u64)
+            .and_then(|n| n.checked_mul(r.used as u64 * 68))
+            .and_then(|n| n.checked_add(r.data_offset))
+            .ok_or("bad C3D: rotation data size overflows")?;
+        if need > len || (r.used as u64).saturating_mul(68) > len {
+            return Err(format!(
+                "truncated C3D: {} frames × {} sub-frames of {} poses from byte {} need {need} bytes, the file has {len}",
+                self.info.n_frames, r.ratio, r.used, r.data_offset
+            ));
+        }
+        self.src
+            .seek(SeekFrom::Start(r.data_offset))
+            .map_err(|e| format!("cannot seek to the rotations: {e}"))?;
+        self.buf = vec![0u8; r.used * 68];
+        self.frame = 0;
+        Ok(())
+    }
+
+    /// The next pose sub-frame: per body the 4×4 matrix row-major (`m[4i + j]` = row i,
+    /// column j; stored column-major) or `None` (reliability negative or not finite).
+    /// `Ok(false)` after the last.
+    pub fn next_pose_subframe(
+        &mut self,
+        r: &RotationInfo,
+        out: &mut Vec<Option<[f64; 16]>>,
+    ) -> Result<bool, Error> {
+        if self.frame >= self.info.n_frames * r.ratio {
+            return Ok(false);
+        }
+        self.src
+            .read_exact(&mut self.buf)
+            .map_err(|e| format!("cannot read pose sub-frame {}: {e}", self.frame + 1))?;
+        out.clear();
+        let p = self.info.processor;
+        for k in 0..r.used {
+            let g = |i: usize| {
+                let o = k * 68 + 4 * i;
+                p.f32([self.buf[o], self.buf[o + 1], self.buf[o + 2], self.buf[o + 3]]) as f64
+            };
+            let reliability = g(16);
+            let mut m = [0.0; 16];
+            for col in 0..4 {
+                for row in 0..4 {
+                    m[4 * row + col] = g(4 * col + row);
+                }
+            }
+            let ok = reliability >= 0.0 && m.iter().all(|x| x.is_finite());
+            out.push(ok.then_some(m));
+        }
+        self.frame += 1;
+        Ok(true)
     }
 
     pub fn next_frame(&mut self, out: &mut Vec<Option<[f64; 3]>>) -> Result<bool, Error> {
@@ -436,6 +592,132 @@ impl<R: Read + Seek> Reader<R> {
         self.frame += 1;
         Ok(true)
     }
+}
+
+/// Strings of `GROUP:NAME`, then `NAME2`, `NAME3` … until `n` are found.
+fn chars_n(params: &[Param], group: &str, name: &str, n: usize) -> Vec<String> {
+    let get = |nm: &str| {
+        params
+            .iter()
+            .find(|q| q.group.eq_ignore_ascii_case(group) && q.name.eq_ignore_ascii_case(nm))
+            .and_then(|q| match &q.value {
+                Value::Chars(v) => Some(v.clone()),
+                _ => None,
+            })
+    };
+    let mut all = get(name).unwrap_or_default();
+    let mut k = 2;
+    while all.len() < n {
+        match get(&format!("{name}{k}")) {
+            Some(more) => all.extend(more),
+            None => break,
+        }
+        k += 1;
+    }
+    all
+}
+
+fn numbers(params: &[Param], group: &str, name: &str) -> Option<Vec<f64>> {
+    params.iter().find(|q| q.group.eq_ignore_ascii_case(group) && q.name.eq_ignore_ascii_case(name)).and_then(
+        |q| match &q.value {
+            Value::Numbers(v) => Some(v.clone()),
+            _ => None,
+        },
+    )
+}
+
+/// Per-channel values of `ANALOG:name`: `default` when absent, one value broadcast, or one
+/// per channel (more are ignored, as ezc3d does).
+fn per_channel(params: &[Param], name: &str, n: usize, default: f64) -> Result<Vec<f64>, Error> {
+    match numbers(params, "ANALOG", name) {
+        None => Ok(vec![default; n]),
+        Some(v) if v.len() >= n => Ok(v[..n].to_vec()),
+        Some(v) => Err(format!("bad C3D: ANALOG:{name} has {} values for {n} analog channels", v.len())),
+    }
+}
+
+fn analog_info(
+    params: &[Param],
+    per_frame: usize,
+    hdr_spf: usize,
+    rate: f64,
+    analog_rate: Option<f64>,
+) -> Result<Option<AnalogInfo>, Error> {
+    if per_frame == 0 {
+        return Ok(None);
+    }
+    // Samples per frame: header word 10, else ANALOG:RATE / POINT:RATE.
+    let spf = if hdr_spf > 0 {
+        hdr_spf
+    } else {
+        match analog_rate.map(|a| (a / rate).round()) {
+            Some(k) if k >= 1.0 && k <= per_frame as f64 => k as usize,
+            _ => {
+                return Err(
+                    "bad C3D: no analog samples per frame (header word 10 is 0, no ANALOG:RATE)".into()
+                );
+            }
+        }
+    };
+    if !per_frame.is_multiple_of(spf) {
+        return Err(format!(
+            "bad C3D: {per_frame} analog values per frame is not a multiple of {spf} samples per frame"
+        ));
+    }
+    let channels = per_frame / spf;
+    let mut labels = chars_n(params, "ANALOG", "LABELS", channels);
+    labels.truncate(channels);
+    for (i, l) in labels.iter_mut().enumerate() {
+        if l.is_empty() {
+            *l = format!("A{}", i + 1);
+        }
+    }
+    while labels.len() < channels {
+        labels.push(format!("A{}", labels.len() + 1));
+    }
+    let mut units = chars_n(params, "ANALOG", "UNITS", channels);
+    units.resize(channels, String::new());
+    let gen_scale = numbers(params, "ANALOG", "GEN_SCALE").and_then(|v| v.first().copied()).unwrap_or(1.0);
+    let unsigned = params.iter().any(|q| {
+        q.group.eq_ignore_ascii_case("ANALOG")
+            && q.name.eq_ignore_ascii_case("FORMAT")
+            && matches!(&q.value, Value::Chars(v) if v.first().is_some_and(|f| f.trim().eq_ignore_ascii_case("UNSIGNED")))
+    });
+    Ok(Some(AnalogInfo {
+        channels,
+        samples_per_frame: spf,
+        rate: analog_rate.unwrap_or(rate * spf as f64),
+        labels,
+        scale: per_channel(params, "SCALE", channels, 1.0)?,
+        offset: per_channel(params, "OFFSET", channels, 0.0)?,
+        gen_scale,
+        units,
+        unsigned,
+    }))
+}
+
+fn rotation_info(params: &[Param], rate: f64) -> Result<Option<RotationInfo>, Error> {
+    let first = |n: &str| numbers(params, "ROTATION", n).and_then(|v| v.first().copied());
+    if !params.iter().any(|q| q.group.eq_ignore_ascii_case("ROTATION")) {
+        return Ok(None);
+    }
+    let start = first("DATA_START").ok_or("bad C3D: ROTATION:DATA_START is missing")?;
+    let used = first("USED").ok_or("bad C3D: ROTATION:USED is missing")?;
+    let used = if used < 0.0 { used + 65536.0 } else { used } as usize;
+    let ratio = match (first("RATIO"), first("RATE")) {
+        (Some(r), _) if r >= 1.0 => r as usize,
+        (_, Some(r)) if r > 0.0 && (r / rate).round() >= 1.0 => (r / rate).round() as usize,
+        _ => return Err("bad C3D: ROTATION:RATIO or ROTATION:RATE must be present and positive".into()),
+    };
+    if start < 1.0 {
+        return Err(format!("bad C3D: ROTATION:DATA_START is {start}"));
+    }
+    let mut labels = chars_n(params, "ROTATION", "LABELS", used);
+    labels.truncate(used);
+    while labels.len() < used {
+        labels.push(format!("R{}", labels.len() + 1));
+    }
+    Ok(Some(RotationInfo { used, ratio, labels, data_offset: (start as u64 - 1) * 512 }))
 }
 
 /// Bounds-checked little cursor over the parameter bytes.
@@ -560,3 +842,6 @@ mod tests {
 
 #[cfg(test)]
 pub(crate) mod reference;
+
+#[cfg(test)]
+mod analog_tests;

@@ -159,6 +159,12 @@ pub struct MocapOptions {
     pub rate: Option<f64>,
     /// `.mat`: the recording to read (path, `name` field or 1-based index).
     pub record: Option<String>,
+    /// C3D: write the analog channels instead of the markers.
+    pub analog: bool,
+    /// C3D: write the ROTATION group's rigid-body poses instead of the markers.
+    pub rotations: bool,
+    /// C3D: write one rigid body of the ROTATION group as `ref_pos` / `ref_q`.
+    pub body: Option<String>,
 }
 
 /// Flags of `imu-import`.

@@ -80,6 +80,9 @@ pub fn mocap_import_with<W: Write>(
     if o.record.is_some() && format != MocapFormat::BroadMat {
         return Err(Error::usage("--record applies to .mat files only"));
     }
+    if (o.analog || o.rotations || o.body.is_some()) && format != MocapFormat::C3d {
+        return Err(Error::usage("--analog, --rotations and --body apply to C3D files only"));
+    }
     let mut rec_buf = Vec::with_capacity(1024);
     let mut pts = Vec::new();
     match format {
@@ -88,6 +91,15 @@ pub fn mocap_import_with<W: Write>(
             let mut r = c3d::Reader::new(BufReader::with_capacity(1 << 16, f))
                 .map_err(|m| Error::data_in(name.clone(), m))?;
             let info = r.info().clone();
+            if o.analog {
+                return match &info.analog {
+                    Ok(Some(a)) => c3d::streams::write_analog(&mut r, a, &name, out, warn),
+                    Ok(None) => {
+                        Err(Error::data_in(name, "the file holds no analog channels (header word 3 is 0)"))
+                    }
+                    Err(m) => Err(Error::data_in(name, m.clone())),
+                };
+            }
             let k = match &o.units {
                 Some(u) => c3d::unit_factor(u)
                     .ok_or_else(|| Error::usage(format!("--units: unknown unit `{u}` (mm, cm or m)")))?,
@@ -99,6 +111,42 @@ pub fn mocap_import_with<W: Write>(
                     )
                 })?,
             };
+            if o.rotations || o.body.is_some() {
+                return match &info.rotation {
+                    Ok(Some(ri)) => {
+                        c3d::streams::write_rotations(&mut r, ri, k, o.body.as_deref(), &name, out)
+                    }
+                    Ok(None) => {
+                        Err(Error::data_in(name, "the file has no ROTATION group (no rigid-body poses)"))
+                    }
+                    Err(m) => Err(Error::data_in(name, m.clone())),
+                };
+            }
+            if info.n_points == 0 {
+                let mut has = Vec::new();
+                if let Ok(Some(a)) = &info.analog {
+                    has.push(format!("{} analog channels: --analog", a.channels));
+                }
+                if let Ok(Some(ri)) = &info.rotation
+                    && ri.used > 0
+                {
+                    has.push(format!("{} rigid bodies: --rotations", ri.used));
+                }
+                let hint =
+                    if has.is_empty() { String::new() } else { format!("; it has {}", has.join(", ")) };
+                return Err(Error::data_in(
+                    name,
+                    format!(
+                        "the file holds no 3-D points (header word 2 is 0), no marker frames to write{hint}"
+                    ),
+                ));
+            }
+            if let Some(h) = info.header_frames {
+                warn(&format!(
+                    "{name}: warning: the header counts {h} frames, POINT:FRAMES {} and the file holds {0}: read {0} (as ezc3d does)",
+                    info.n_frames
+                ));
+            }
             let set = MarkerSet::new(&info.labels, o.keep_prefix, o.markers.as_deref())?;
             let (mut absurd, mut farthest) = (0usize, 0.0f64);
             while r.next_frame(&mut pts).map_err(|m| Error::data_in(name.clone(), m))? {

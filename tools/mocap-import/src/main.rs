@@ -37,6 +37,18 @@ struct Args {
     /// (data(2), S.R2G_01), its `name` field, or its 1-based index in the listing.
     #[arg(long, value_name = "NAME")]
     record: Option<String>,
+    /// C3D: write the analog channels (force plates, EMG, IMU) instead of the markers, one
+    /// record per analog sample: {"t", "analog": {LABEL: value}}, value = (raw - OFFSET) x
+    /// SCALE x GEN_SCALE, in SI for known ANALOG:UNITS (mV -> V, Nmm -> N m, g -> m/s², ...).
+    #[arg(long)]
+    analog: bool,
+    /// C3D: write the ROTATION group (rigid-body poses, e.g. Theia3D) instead of the
+    /// markers: {"t", "bodies": {LABEL: {"pos": [x,y,z] m, "q": [w,x,y,z]} | null}}.
+    #[arg(long, conflicts_with = "analog")]
+    rotations: bool,
+    /// C3D: write one rigid body of the ROTATION group as ref_pos (m) / ref_q.
+    #[arg(long, value_name = "NAME", conflicts_with = "analog")]
+    body: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -50,6 +62,9 @@ fn main() -> ExitCode {
             units: a.units,
             rate: a.rate,
             record: a.record,
+            analog: a.analog,
+            rotations: a.rotations,
+            body: a.body,
         };
         imutraj_import::tool::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
