@@ -6,6 +6,8 @@
 //! `{"t", "acc", "gyr", "mag"?, "pose"?}` per sample. `t` is in seconds from the file's
 //! first frame. See `docs/mocap-import.md` and `docs/imu-import.md`.
 
+pub mod apdm;
+pub mod binary_imu;
 pub mod c3d;
 pub mod csv;
 pub mod imu_csv;
@@ -64,6 +66,7 @@ pub enum ImuFormat {
     Gaitmap,
     Imucal,
     BroadMat,
+    ApdmH5,
 }
 
 /// `--format` of the tool: the error is a usage error naming the known formats.
@@ -76,7 +79,7 @@ impl std::str::FromStr for ImuFormat {
 }
 
 impl ImuFormat {
-    pub const NAMES: &'static [&'static str] = &["csv", "gaitmap", "imucal", "broad-mat"];
+    pub const NAMES: &'static [&'static str] = &["csv", "gaitmap", "imucal", "broad-mat", "apdm-h5"];
 
     pub fn parse(s: &str) -> Result<Self> {
         Ok(match s {
@@ -84,6 +87,7 @@ impl ImuFormat {
             "gaitmap" => ImuFormat::Gaitmap,
             "imucal" => ImuFormat::Imucal,
             "broad-mat" | "mat" => ImuFormat::BroadMat,
+            "apdm-h5" | "apdm" | "h5" => ImuFormat::ApdmH5,
             _ => {
                 return Err(Error::usage(format!(
                     "--format: unknown format `{s}` ({})",
@@ -99,6 +103,7 @@ impl ImuFormat {
 pub enum Sniffed {
     C3d,
     Mat,
+    Hdf5,
     Nexus,
     Gaitmap,
     MarkerCsv,
@@ -112,6 +117,9 @@ pub fn sniff(head: &[u8], path: &Path) -> Sniffed {
     let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).unwrap_or_default();
     if head.starts_with(b"MATLAB 5.0 MAT-file") {
         return Sniffed::Mat;
+    }
+    if head.starts_with(b"\x89HDF\r\n\x1a\n") {
+        return Sniffed::Hdf5;
     }
     if head.len() >= 2 && head[1] == 0x50 && head[0] >= 1 && (ext == "c3d" || head.len() >= 512) {
         // C3D signature; a text file never starts with a control byte before 'P'.

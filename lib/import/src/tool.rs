@@ -253,6 +253,7 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             Sniffed::Gaitmap => ImuFormat::Gaitmap,
             Sniffed::Imucal => ImuFormat::Imucal,
             Sniffed::Mat => ImuFormat::BroadMat,
+            Sniffed::Hdf5 => ImuFormat::ApdmH5,
             Sniffed::Csv => ImuFormat::Csv,
             s => {
                 return Err(Error::data_in(
@@ -275,6 +276,9 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
     }
     if format == ImuFormat::BroadMat {
         return broad_imu(o, &name, out);
+    }
+    if format == ImuFormat::ApdmH5 {
+        return crate::binary_imu::apdm(o, &name, out);
     }
     let regions = match &o.regions {
         Some(p) => {
@@ -305,7 +309,7 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
         sensor: o.sensor.clone(),
     };
     if o.sensor.is_some() && format != ImuFormat::Gaitmap {
-        return Err(Error::usage("--sensor applies to gaitmap files only"));
+        return Err(Error::usage("--sensor applies to gaitmap and APDM files only"));
     }
     let layout = match format {
         ImuFormat::Gaitmap => Layout::Gaitmap,

@@ -17,7 +17,7 @@ use clap::Parser;
 struct Args {
     /// The file to import.
     file: PathBuf,
-    /// Force the format: csv, gaitmap, imucal, broad-mat.
+    /// Force the format: csv, gaitmap, imucal, broad-mat, apdm-h5.
     #[arg(long)]
     format: Option<String>,
     /// Column roles: in column order (t,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,mag_x,...; `_`
@@ -46,7 +46,7 @@ struct Args {
     /// 1271}, ...} (0-based rows, end exclusive): rows inside get `pose` (x+, x-, ..., rot_x).
     #[arg(long, value_name = "FILE")]
     regions: Option<PathBuf>,
-    /// gaitmap: the sensor to read (left_sensor, right_sensor).
+    /// gaitmap: the sensor to read (left_sensor, right_sensor); APDM .h5: case id or label.
     #[arg(long)]
     sensor: Option<String>,
     /// .mat: the recording to read when the file holds a struct (array) of them: its path
