@@ -75,3 +75,14 @@ pub fn apdm<W: Write>(o: &ImuOptions, name: &str, out: &mut Writer<W>) -> Result
     let s = crate::apdm::read(name, &bytes, o.sensor.as_deref())?;
     write(o, name, &s.t, &s.acc, Some(&s.gyr), s.mag.as_deref(), out)
 }
+
+/// Axivity `.cwa` (see `cwa.rs`); AX3 files have no gyroscope and give records without `gyr`.
+pub fn cwa<W: Write>(o: &ImuOptions, name: &str, out: &mut Writer<W>) -> Result<()> {
+    csv_flags_refused(o, "Axivity .cwa")?;
+    if o.record.is_some() || o.sensor.is_some() {
+        return Err(Error::usage("--record and --sensor do not apply to .cwa files"));
+    }
+    let bytes = std::fs::read(&o.file).map_err(|e| Error::io(name, &e))?;
+    let c = crate::cwa::parse(name, &bytes)?;
+    write(o, name, &c.t, &c.acc, c.gyr.as_deref(), None, out)
+}

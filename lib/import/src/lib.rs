@@ -10,6 +10,7 @@ pub mod apdm;
 pub mod binary_imu;
 pub mod c3d;
 pub mod csv;
+pub mod cwa;
 pub mod imu_csv;
 pub mod markers;
 pub mod mat;
@@ -67,6 +68,7 @@ pub enum ImuFormat {
     Imucal,
     BroadMat,
     ApdmH5,
+    Cwa,
 }
 
 /// `--format` of the tool: the error is a usage error naming the known formats.
@@ -79,7 +81,7 @@ impl std::str::FromStr for ImuFormat {
 }
 
 impl ImuFormat {
-    pub const NAMES: &'static [&'static str] = &["csv", "gaitmap", "imucal", "broad-mat", "apdm-h5"];
+    pub const NAMES: &'static [&'static str] = &["csv", "gaitmap", "imucal", "broad-mat", "apdm-h5", "cwa"];
 
     pub fn parse(s: &str) -> Result<Self> {
         Ok(match s {
@@ -88,6 +90,7 @@ impl ImuFormat {
             "imucal" => ImuFormat::Imucal,
             "broad-mat" | "mat" => ImuFormat::BroadMat,
             "apdm-h5" | "apdm" | "h5" => ImuFormat::ApdmH5,
+            "cwa" | "axivity" => ImuFormat::Cwa,
             _ => {
                 return Err(Error::usage(format!(
                     "--format: unknown format `{s}` ({})",
@@ -104,6 +107,7 @@ pub enum Sniffed {
     C3d,
     Mat,
     Hdf5,
+    Cwa,
     Nexus,
     Gaitmap,
     MarkerCsv,
@@ -120,6 +124,10 @@ pub fn sniff(head: &[u8], path: &Path) -> Sniffed {
     }
     if head.starts_with(b"\x89HDF\r\n\x1a\n") {
         return Sniffed::Hdf5;
+    }
+    // Axivity: `MD` and the header packet length 1020.
+    if head.starts_with(b"MD\xfc\x03") {
+        return Sniffed::Cwa;
     }
     if head.len() >= 2 && head[1] == 0x50 && head[0] >= 1 && (ext == "c3d" || head.len() >= 512) {
         // C3D signature; a text file never starts with a control byte before 'P'.

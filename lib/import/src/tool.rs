@@ -254,6 +254,7 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             Sniffed::Imucal => ImuFormat::Imucal,
             Sniffed::Mat => ImuFormat::BroadMat,
             Sniffed::Hdf5 => ImuFormat::ApdmH5,
+            Sniffed::Cwa => ImuFormat::Cwa,
             Sniffed::Csv => ImuFormat::Csv,
             s => {
                 return Err(Error::data_in(
@@ -279,6 +280,9 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
     }
     if format == ImuFormat::ApdmH5 {
         return crate::binary_imu::apdm(o, &name, out);
+    }
+    if format == ImuFormat::Cwa {
+        return crate::binary_imu::cwa(o, &name, out);
     }
     let regions = match &o.regions {
         Some(p) => {
