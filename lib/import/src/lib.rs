@@ -69,6 +69,7 @@ pub enum ImuFormat {
     BroadMat,
     ApdmH5,
     Cwa,
+    C3dAnalog,
 }
 
 /// `--format` of the tool: the error is a usage error naming the known formats.
@@ -81,7 +82,8 @@ impl std::str::FromStr for ImuFormat {
 }
 
 impl ImuFormat {
-    pub const NAMES: &'static [&'static str] = &["csv", "gaitmap", "imucal", "broad-mat", "apdm-h5", "cwa"];
+    pub const NAMES: &'static [&'static str] =
+        &["csv", "gaitmap", "imucal", "broad-mat", "apdm-h5", "cwa", "c3d"];
 
     pub fn parse(s: &str) -> Result<Self> {
         Ok(match s {
@@ -91,6 +93,7 @@ impl ImuFormat {
             "broad-mat" | "mat" => ImuFormat::BroadMat,
             "apdm-h5" | "apdm" | "h5" => ImuFormat::ApdmH5,
             "cwa" | "axivity" => ImuFormat::Cwa,
+            "c3d" | "c3d-analog" => ImuFormat::C3dAnalog,
             _ => {
                 return Err(Error::usage(format!(
                     "--format: unknown format `{s}` ({})",

@@ -255,6 +255,7 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             Sniffed::Mat => ImuFormat::BroadMat,
             Sniffed::Hdf5 => ImuFormat::ApdmH5,
             Sniffed::Cwa => ImuFormat::Cwa,
+            Sniffed::C3d => ImuFormat::C3dAnalog,
             Sniffed::Csv => ImuFormat::Csv,
             s => {
                 return Err(Error::data_in(
@@ -262,7 +263,7 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
                     format!(
                         "cannot tell the IMU format{}: pass --format ({})",
                         match s {
-                            Sniffed::C3d | Sniffed::Nexus | Sniffed::MarkerCsv =>
+                            Sniffed::Nexus | Sniffed::MarkerCsv =>
                                 " (this looks like a mocap file: use mocap-import)",
                             _ => "",
                         },
@@ -283,6 +284,9 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
     }
     if format == ImuFormat::Cwa {
         return crate::binary_imu::cwa(o, &name, out);
+    }
+    if format == ImuFormat::C3dAnalog {
+        return crate::binary_imu::c3d_analog(o, &name, out);
     }
     let regions = match &o.regions {
         Some(p) => {

@@ -17,7 +17,7 @@ use clap::Parser;
 struct Args {
     /// The file to import.
     file: PathBuf,
-    /// Force the format: csv, gaitmap, imucal, broad-mat, apdm-h5, cwa.
+    /// Force the format: csv, gaitmap, imucal, broad-mat, apdm-h5, cwa, c3d (analog IMU channels).
     #[arg(long)]
     format: Option<String>,
     /// Column roles: in column order (t,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,mag_x,...; `_`
