@@ -183,7 +183,7 @@ pub fn c3d_analog<W: Write>(o: &ImuOptions, name: &str, out: &mut Writer<W>) -> 
         return Err(Error::data_in(
             name,
             format!(
-                "no accelerometer or gyroscope channels found by name; map them with --columns acc_x=LABEL,… (the file has: {})",
+                "no accelerometer or gyroscope analog channels found by name (for the markers use mocap-import; or map channels with --columns acc_x=LABEL,…; the file has: {})",
                 a.labels.join(", ")
             ),
         ));
