@@ -6,8 +6,11 @@
 //! `{"t", "acc", "gyr", "mag"?, "pose"?}` per sample. `t` is in seconds from the file's
 //! first frame. See `docs/mocap-import.md` and `docs/imu-import.md`.
 
+pub mod apdm;
+pub mod binary_imu;
 pub mod c3d;
 pub mod csv;
+pub mod cwa;
 pub mod imu_csv;
 pub mod imu_vendor;
 pub mod markers;
@@ -67,6 +70,9 @@ pub enum ImuFormat {
     BroadMat,
     /// A vendor CSV export (`imu_vendor`).
     Vendor(imu_vendor::Vendor),
+    ApdmH5,
+    Cwa,
+    C3dAnalog,
 }
 
 /// `--format` of the tool: the error is a usage error naming the known formats.
@@ -89,6 +95,9 @@ impl ImuFormat {
         "shimmer",
         "blue-trident",
         "nexus-devices",
+        "apdm-h5",
+        "cwa",
+        "c3d",
     ];
 
     pub fn parse(s: &str) -> Result<Self> {
@@ -103,6 +112,9 @@ impl ImuFormat {
             "gaitmap" => ImuFormat::Gaitmap,
             "imucal" => ImuFormat::Imucal,
             "broad-mat" | "mat" => ImuFormat::BroadMat,
+            "apdm-h5" | "apdm" | "h5" => ImuFormat::ApdmH5,
+            "cwa" | "axivity" => ImuFormat::Cwa,
+            "c3d" | "c3d-analog" => ImuFormat::C3dAnalog,
             _ => {
                 return Err(Error::usage(format!(
                     "--format: unknown format `{s}` ({})",
@@ -118,6 +130,8 @@ impl ImuFormat {
 pub enum Sniffed {
     C3d,
     Mat,
+    Hdf5,
+    Cwa,
     Nexus,
     Gaitmap,
     MarkerCsv,
@@ -131,6 +145,13 @@ pub fn sniff(head: &[u8], path: &Path) -> Sniffed {
     let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).unwrap_or_default();
     if head.starts_with(b"MATLAB 5.0 MAT-file") {
         return Sniffed::Mat;
+    }
+    if head.starts_with(b"\x89HDF\r\n\x1a\n") {
+        return Sniffed::Hdf5;
+    }
+    // Axivity: `MD` and the header packet length 1020.
+    if head.starts_with(b"MD\xfc\x03") {
+        return Sniffed::Cwa;
     }
     if head.len() >= 2 && head[1] == 0x50 && head[0] >= 1 && (ext == "c3d" || head.len() >= 512) {
         // C3D signature; a text file never starts with a control byte before 'P'.
@@ -176,6 +197,14 @@ pub struct MocapOptions {
     pub keep_prefix: bool,
     pub units: Option<String>,
     pub rate: Option<f64>,
+    /// `.mat`: the recording to read (path, `name` field or 1-based index).
+    pub record: Option<String>,
+    /// C3D: write the analog channels instead of the markers.
+    pub analog: bool,
+    /// C3D: write the ROTATION group's rigid-body poses instead of the markers.
+    pub rotations: bool,
+    /// C3D: write one rigid body of the ROTATION group as `ref_pos` / `ref_q`.
+    pub body: Option<String>,
 }
 
 /// Flags of `imu-import`.
@@ -202,6 +231,8 @@ pub struct ImuOptions {
     /// Ticks per second for `--time-unit ticks`.
     pub tick_rate: Option<f64>,
     pub gyro_only: bool,
+    /// `.mat`: the recording to read (path, `name` field or 1-based index).
+    pub record: Option<String>,
 }
 
 #[cfg(test)]

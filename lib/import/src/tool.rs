@@ -77,6 +77,12 @@ pub fn mocap_import_with<W: Write>(
             }
         },
     };
+    if o.record.is_some() && format != MocapFormat::BroadMat {
+        return Err(Error::usage("--record applies to .mat files only"));
+    }
+    if (o.analog || o.rotations || o.body.is_some()) && format != MocapFormat::C3d {
+        return Err(Error::usage("--analog, --rotations and --body apply to C3D files only"));
+    }
     let mut rec_buf = Vec::with_capacity(1024);
     let mut pts = Vec::new();
     match format {
@@ -85,6 +91,15 @@ pub fn mocap_import_with<W: Write>(
             let mut r = c3d::Reader::new(BufReader::with_capacity(1 << 16, f))
                 .map_err(|m| Error::data_in(name.clone(), m))?;
             let info = r.info().clone();
+            if o.analog {
+                return match &info.analog {
+                    Ok(Some(a)) => c3d::streams::write_analog(&mut r, a, &name, out, warn),
+                    Ok(None) => {
+                        Err(Error::data_in(name, "the file holds no analog channels (header word 3 is 0)"))
+                    }
+                    Err(m) => Err(Error::data_in(name, m.clone())),
+                };
+            }
             let k = match &o.units {
                 Some(u) => c3d::unit_factor(u)
                     .ok_or_else(|| Error::usage(format!("--units: unknown unit `{u}` (mm, cm or m)")))?,
@@ -96,6 +111,42 @@ pub fn mocap_import_with<W: Write>(
                     )
                 })?,
             };
+            if o.rotations || o.body.is_some() {
+                return match &info.rotation {
+                    Ok(Some(ri)) => {
+                        c3d::streams::write_rotations(&mut r, ri, k, o.body.as_deref(), &name, out)
+                    }
+                    Ok(None) => {
+                        Err(Error::data_in(name, "the file has no ROTATION group (no rigid-body poses)"))
+                    }
+                    Err(m) => Err(Error::data_in(name, m.clone())),
+                };
+            }
+            if info.n_points == 0 {
+                let mut has = Vec::new();
+                if let Ok(Some(a)) = &info.analog {
+                    has.push(format!("{} analog channels: --analog", a.channels));
+                }
+                if let Ok(Some(ri)) = &info.rotation
+                    && ri.used > 0
+                {
+                    has.push(format!("{} rigid bodies: --rotations", ri.used));
+                }
+                let hint =
+                    if has.is_empty() { String::new() } else { format!("; it has {}", has.join(", ")) };
+                return Err(Error::data_in(
+                    name,
+                    format!(
+                        "the file holds no 3-D points (header word 2 is 0), no marker frames to write{hint}"
+                    ),
+                ));
+            }
+            if let Some(h) = info.header_frames {
+                warn(&format!(
+                    "{name}: warning: the header counts {h} frames, POINT:FRAMES {} and the file holds {0}: read {0} (as ezc3d does)",
+                    info.n_frames
+                ));
+            }
             let set = MarkerSet::new(&info.labels, o.keep_prefix, o.markers.as_deref())?;
             let (mut absurd, mut farthest) = (0usize, 0.0f64);
             while r.next_frame(&mut pts).map_err(|m| Error::data_in(name.clone(), m))? {
@@ -139,7 +190,8 @@ pub fn mocap_import_with<W: Write>(
             }
         }
         MocapFormat::BroadMat => {
-            let m = mat::Mat::open(path)?;
+            let mut m = mat::Mat::open(path)?;
+            m.select(o.record.as_deref())?;
             let rate = m.scalar("sampling_rate")?;
             if !(rate.is_finite() && rate > 0.0) {
                 return Err(Error::data_in(name, format!("sampling_rate is {rate}")));
@@ -209,6 +261,9 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             Sniffed::Gaitmap => ImuFormat::Gaitmap,
             Sniffed::Imucal => ImuFormat::Imucal,
             Sniffed::Mat => ImuFormat::BroadMat,
+            Sniffed::Hdf5 => ImuFormat::ApdmH5,
+            Sniffed::Cwa => ImuFormat::Cwa,
+            Sniffed::C3d => ImuFormat::C3dAnalog,
             Sniffed::Csv => ImuFormat::Csv,
             s => {
                 return Err(Error::data_in(
@@ -216,7 +271,7 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
                     format!(
                         "cannot tell the IMU format{}: pass --format ({})",
                         match s {
-                            Sniffed::C3d | Sniffed::Nexus | Sniffed::MarkerCsv =>
+                            Sniffed::Nexus | Sniffed::MarkerCsv =>
                                 " (this looks like a mocap file: use mocap-import)",
                             _ => "",
                         },
@@ -226,8 +281,20 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
             }
         },
     };
+    if o.record.is_some() && format != ImuFormat::BroadMat {
+        return Err(Error::usage("--record applies to .mat files only"));
+    }
     if format == ImuFormat::BroadMat {
         return broad_imu(o, &name, out);
+    }
+    if format == ImuFormat::ApdmH5 {
+        return crate::binary_imu::apdm(o, &name, out);
+    }
+    if format == ImuFormat::Cwa {
+        return crate::binary_imu::cwa(o, &name, out);
+    }
+    if format == ImuFormat::C3dAnalog {
+        return crate::binary_imu::c3d_analog(o, &name, out);
     }
     let regions = match &o.regions {
         Some(p) => {
@@ -274,9 +341,10 @@ pub fn imu_import<W: Write>(o: &ImuOptions, out: &mut Writer<W>) -> Result<()> {
     };
     if o.sensor.is_some()
         && format != ImuFormat::Gaitmap
+        && format != ImuFormat::ApdmH5
         && format != ImuFormat::Vendor(crate::imu_vendor::Vendor::NexusDevices)
     {
-        return Err(Error::usage("--sensor applies to gaitmap and nexus-devices files only"));
+        return Err(Error::usage("--sensor applies to gaitmap, APDM and nexus-devices files only"));
     }
     let layout = match format {
         ImuFormat::Gaitmap => Layout::Gaitmap,
@@ -340,7 +408,8 @@ fn broad_imu<W: Write>(o: &ImuOptions, name: &str, out: &mut Writer<W>) -> Resul
             "--delimiter, --decimal-comma, --comment, --skip-rows, --header-row, --units-row, --tick-rate and --gyro-only apply to CSV files only",
         ));
     }
-    let m = mat::Mat::open(&o.file)?;
+    let mut m = mat::Mat::open(&o.file)?;
+    m.select(o.record.as_deref())?;
     let rate = m.scalar("sampling_rate")?;
     if !(rate.is_finite() && rate > 0.0) {
         return Err(Error::data_in(name, format!("sampling_rate is {rate}")));

@@ -20,7 +20,7 @@ struct Args {
     /// The file to import.
     file: PathBuf,
     /// Force the format: csv, gaitmap, imucal, broad-mat, xsens, xsens-dot, shimmer,
-    /// blue-trident, nexus-devices.
+    /// blue-trident, nexus-devices, apdm-h5, cwa, c3d (analog IMU channels).
     #[arg(long)]
     format: Option<String>,
     /// Column roles: in column order (t,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,mag_x,...; `_`
@@ -49,7 +49,8 @@ struct Args {
     /// 1271}, ...} (0-based rows, end exclusive): rows inside get `pose` (x+, x-, ..., rot_x).
     #[arg(long, value_name = "FILE")]
     regions: Option<PathBuf>,
-    /// gaitmap: the sensor to read (left_sensor, right_sensor); nexus-devices: the IMU device.
+    /// gaitmap: the sensor to read (left_sensor, right_sensor); nexus-devices: the IMU device;
+    /// APDM .h5: case id or label.
     #[arg(long)]
     sensor: Option<String>,
     /// Ticks per second of a time column in ticks (--time-unit ticks).
@@ -76,6 +77,10 @@ struct Args {
     /// The file has no accelerometer: write `gyr` only (enough for dynamos-segment).
     #[arg(long)]
     gyro_only: bool,
+    /// .mat: the recording to read when the file holds a struct (array) of them: its path
+    /// (data(2), S.R2G_01), its `name` field, or its 1-based index in the listing.
+    #[arg(long, value_name = "NAME")]
+    record: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -101,6 +106,7 @@ fn main() -> ExitCode {
             units_row: a.units_row,
             tick_rate: a.tick_rate,
             gyro_only: a.gyro_only,
+            record: a.record,
         };
         imutraj_import::tool::imu_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
