@@ -4,6 +4,7 @@
 
 pub mod aggregate;
 pub mod errors;
+pub mod outcomes;
 pub mod residual;
 pub mod segments;
 pub mod slides;
