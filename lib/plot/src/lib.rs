@@ -4,10 +4,12 @@
 //!
 //! - [`task`]: one task's reference and estimated trajectories per axis (thesis fig. 3.17)
 //!   and mocap vs ZUPT velocity profiles (fig. 3.24);
+//! - [`bland_altman`]: agreement of the clinical outcomes with mocap (score agreement);
 //! - [`boxplot`]: per-subject error distributions per method (figs. 3.18–3.23);
 //! - [`slides`]: chapter 2: the template with its chosen points, the displacement norm of
 //!   every slide against mocap, and the error over time within the slides.
 
+pub mod bland_altman;
 pub mod boxplot;
 pub mod slides;
 pub mod task;

@@ -5,7 +5,9 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use imutraj_plot::bland_altman;
 use imutraj_plot::tool::{self as plot, PlotCommand};
+use imutraj_score::outcomes::tool as outcomes;
 use imutraj_score::tool;
 
 /// Score estimated trajectories against a reference, per task, axis and method.
@@ -33,6 +35,13 @@ enum Cmd {
     /// A segmentation against the true segments: start and end errors of every labelled
     /// segment (slide, task), in samples of the truth.
     Segments(tool::SegmentsArgs),
+    /// Clinical outcomes of the drinking task per task and phase (movement time, peak and
+    /// mean speed, time to peak, movement units, SPARC, log dimensionless jerk, path length,
+    /// range of motion) of the reference and of every estimate; docs/outcomes.md.
+    Outcomes(outcomes::OutcomesArgs),
+    /// Bland–Altman agreement of the estimates' outcomes with the reference's over many
+    /// `score outcomes` rows: bias and 95 % limits of agreement, table and figure.
+    Agreement(outcomes::AgreementArgs),
     /// Figures (SVG, or PNG when the output name ends in .png).
     #[command(subcommand)]
     Plot(PlotCommand),
@@ -45,6 +54,8 @@ fn main() -> ExitCode {
         match &cli.cmd {
             Some(Cmd::Slides(s)) => tool::slides(s, diag),
             Some(Cmd::Segments(s)) => tool::segments(s),
+            Some(Cmd::Outcomes(o)) => outcomes::outcomes(o, diag),
+            Some(Cmd::Agreement(a)) => bland_altman::agreement(a),
             Some(Cmd::Plot(p)) => plot::plot(p),
             None => tool::score(&cli.score, diag),
         }

@@ -21,6 +21,7 @@ pub mod path;
 pub mod sparc;
 pub mod speed;
 mod stream;
+pub mod tool;
 
 #[cfg(test)]
 mod tests;

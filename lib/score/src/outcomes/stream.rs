@@ -36,6 +36,69 @@ impl OutcomeOptions {
     }
 }
 
+/// Longest gap filled inside a static hold (s).
+pub const MAX_STATIC_GAP_S: f64 = 1.0;
+
+/// Kinematics of one gap-free run of a task, from the task's sample `start`.
+struct Run {
+    start: usize,
+    k: super::kinematics::Kinematics,
+}
+
+/// Fill, by linear interpolation in time, every interior run of nulls whose samples all lie
+/// in a static hold (`phase` 0) and which lasts at most [`MAX_STATIC_GAP_S`]: the hand rests
+/// there (a mocap occlusion while the bottle is held), so the line invents no movement.
+/// Other gaps stay null. Returns the samples filled.
+pub fn fill_static_gaps(t: &[f64], phase: &[Option<i64>], pos: &mut [Option<[f64; 3]>]) -> usize {
+    let mut filled = 0;
+    let mut i = 0;
+    while i < pos.len() {
+        if pos[i].is_some() {
+            i += 1;
+            continue;
+        }
+        let a = i;
+        while i < pos.len() && pos[i].is_none() {
+            i += 1;
+        }
+        // Nulls a..i, bounded by a-1 and i.
+        if a == 0 || i == pos.len() {
+            continue;
+        }
+        let (Some(pa), Some(pb)) = (pos[a - 1], pos[i]) else { continue };
+        let (ta, tb) = (t[a - 1], t[i]);
+        if tb - ta > MAX_STATIC_GAP_S || !(a..i).all(|j| phase[j] == Some(0)) {
+            continue;
+        }
+        for j in a..i {
+            let w = (t[j] - ta) / (tb - ta);
+            pos[j] = Some([0, 1, 2].map(|k| pa[k] + w * (pb[k] - pa[k])));
+            filled += 1;
+        }
+    }
+    filled
+}
+
+/// The maximal runs of non-null samples.
+fn runs(pos: &[Option<[f64; 3]>]) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, p) in pos.iter().enumerate() {
+        match (p.is_some(), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push(s..i);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push(s..pos.len());
+    }
+    out
+}
+
 struct TaskBuf {
     task: i64,
     first_line: usize,
@@ -57,25 +120,39 @@ pub fn read_outcomes(
     let mut seen_field = vec![false; opts.sources.len()];
     let mut done: Vec<(i64, usize)> = Vec::new();
     let mut cur: Option<TaskBuf> = None;
-    let mut nulls: Vec<(i64, String, usize, usize)> = Vec::new();
+    let mut nulls: Vec<(i64, String, usize, usize, usize)> = Vec::new();
     let mut finish = |b: TaskBuf, rows: &mut Vec<OutcomeRow>| {
         let segs = segments(&b.phase);
-        let mut per_source = Vec::new();
-        for (s, pos) in opts.sources.iter().zip(&b.pos) {
-            let missing = pos.iter().filter(|p| p.is_none()).count();
-            if missing > 0 {
-                nulls.push((b.task, s.field.clone(), missing, pos.len()));
-                per_source.push(None);
-                continue;
-            }
-            let p: Vec<[f64; 3]> = pos.iter().flatten().copied().collect();
-            per_source.push(Some(kinematics(&b.t, &p, opts.lowpass)));
-        }
+        let per_source: Vec<Vec<Run>> = opts
+            .sources
+            .iter()
+            .zip(&b.pos)
+            .map(|(s, pos)| {
+                let mut pos = pos.clone();
+                let filled = fill_static_gaps(&b.t, &b.phase, &mut pos);
+                let missing = pos.iter().filter(|p| p.is_none()).count();
+                if missing > 0 || filled > 0 {
+                    nulls.push((b.task, s.field.clone(), missing, filled, pos.len()));
+                }
+                runs(&pos)
+                    .into_iter()
+                    .map(|r| {
+                        let p: Vec<[f64; 3]> = pos[r.clone()].iter().flatten().copied().collect();
+                        Run { start: r.start, k: kinematics(&b.t[r], &p, opts.lowpass) }
+                    })
+                    .collect()
+            })
+            .collect();
         for (phase, range) in &segs {
-            for (s, k) in opts.sources.iter().zip(&per_source) {
-                let o = match k {
-                    Some(k) => segment_outcomes(k, range.clone()),
-                    None => Outcomes::NAN,
+            for (s, runs) in opts.sources.iter().zip(&per_source) {
+                // A segment is described only from one gap-free run of the field.
+                let inside =
+                    runs.iter().find(|r| r.start <= range.start && range.end <= r.start + r.k.t.len());
+                let o = match inside {
+                    Some(r) if !range.is_empty() => {
+                        segment_outcomes(&r.k, range.start - r.start..range.end - r.start)
+                    }
+                    _ => Outcomes::NAN,
                 };
                 rows.push(o.row(&recording, b.task, *phase, &s.label, &s.field));
             }
@@ -152,9 +229,15 @@ pub fn read_outcomes(
             opts.sources[i].field
         )));
     }
-    for (task, field, missing, n) in nulls {
+    for (task, field, missing, filled, n) in nulls {
+        let rest = if missing > 0 {
+            format!("; {missing} left null, the segments that contain them have null outcomes")
+        } else {
+            String::new()
+        };
         diag(&format!(
-            "{name}: task {task}: `{field}` is null or absent at {missing} of {n} samples; its outcomes are null"
+            "{name}: task {task}: `{field}` is null or absent at {} of {n} samples: {filled} filled in static holds{rest}",
+            missing + filled
         ));
     }
     Ok(rows)

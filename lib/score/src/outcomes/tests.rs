@@ -144,3 +144,17 @@ fn rows_serialise_non_finite_as_null_and_flatten_in_csv() {
     assert_eq!(r.csv(), "R,2,3,ZUPT,pos_zupt,1.5,,,,,,,,0.1,,0.2");
     assert_eq!(OutcomeRow::CSV_HEADER.split(',').count(), r.csv().split(',').count());
 }
+
+#[test]
+fn static_gaps_are_filled_linearly_and_moving_ones_are_not() {
+    let t = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5];
+    let ph = [Some(1), Some(0), Some(0), Some(0), Some(2), Some(2)];
+    let mut p = [Some([0.0; 3]), Some([1.0, 0.0, 0.0]), None, None, Some([4.0, 0.0, 0.0]), None];
+    assert_eq!(stream::fill_static_gaps(&t, &ph, &mut p), 2);
+    assert_eq!(p[2], Some([2.0, 0.0, 0.0]));
+    assert_eq!(p[3], Some([3.0, 0.0, 0.0]));
+    assert_eq!(p[5], None, "a trailing gap stays null");
+    let mut q = [Some([0.0; 3]), None, Some([1.0, 0.0, 0.0])];
+    assert_eq!(stream::fill_static_gaps(&t[..3], &[Some(1), Some(1), Some(1)], &mut q), 0);
+    assert_eq!(q[1], None, "a gap inside a phase stays null");
+}
