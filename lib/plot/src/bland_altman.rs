@@ -7,7 +7,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, legend, pe, range, render, tick};
+use super::{Figure, PALETTE, legend, pe, range, render};
 use imutraj_core::error::{Error, Result};
 use imutraj_score::outcomes::agreement::{bland_altman, methods, pairs};
 use imutraj_score::outcomes::tool::{AgreementArgs, agreement_rows, write_agreement};
@@ -25,12 +25,29 @@ pub const DEFAULT_OUTCOMES: [&str; 8] = [
     "path_length_m",
 ];
 
-/// One panel: the outcome, its unit, and per method its (mean, difference) points and
-/// (bias, low, high).
+/// (mean of the two, method − mocap) of one pair.
+pub type Point = (f64, f64);
+/// Bias and the 95 % limits of agreement (low, high).
+pub type Limits = (f64, f64, f64);
+
+/// One panel: the outcome, its unit, and per method its points and limits.
 pub struct Panel {
     pub outcome: String,
     pub unit: String,
-    pub series: Vec<(Vec<(f64, f64)>, Option<(f64, f64, f64)>)>,
+    pub series: Vec<(Vec<Point>, Option<Limits>)>,
+}
+
+/// Tick labels with enough decimals for the axis span (two significant digits of the span).
+fn ticks(span: f64) -> impl Fn(&f64) -> String {
+    let dec = if span > 0.0 { (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize } else { 3 };
+    move |v: &f64| {
+        let s = format!("{v:.dec$}");
+        if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+            "0".into()
+        } else {
+            s.replace('-', "−")
+        }
+    }
 }
 
 /// The figure.
@@ -103,6 +120,7 @@ impl Figure for BlandAltman {
             let xr = range(xs);
             let yr = range(ys);
             let yr = if i == 0 { yr.start..yr.end + 0.35 * (yr.end - yr.start) } else { yr };
+            let (xt, yt) = (ticks(xr.end - xr.start), ticks(yr.end - yr.start));
             let unit = if p.unit == "–" { String::new() } else { format!(" ({})", p.unit) };
             let mut chart = ChartBuilder::on(area)
                 .margin(10)
@@ -115,8 +133,8 @@ impl Figure for BlandAltman {
                 .configure_mesh()
                 .x_desc(format!("mean of method and mocap{unit}"))
                 .y_desc(format!("method − mocap{unit}"))
-                .x_label_formatter(&tick)
-                .y_label_formatter(&tick)
+                .x_label_formatter(&xt)
+                .y_label_formatter(&yt)
                 .label_style(("sans-serif", 14))
                 .axis_desc_style(("sans-serif", 15))
                 .light_line_style(TRANSPARENT)
@@ -184,4 +202,45 @@ pub fn agreement(a: &AgreementArgs) -> Result<()> {
         render(&BlandAltman::from_rows(&rows, a.phase.phase(), &outcomes, a.subtitle.clone()), path)?;
     }
     write_agreement(a, &ag)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use imutraj_score::outcomes::Outcomes;
+
+    #[test]
+    fn the_figure_has_the_subtitle_the_panels_and_the_limits_of_the_table() {
+        let mut rows = Vec::new();
+        for (task, (r, z)) in [(0.50, 0.52), (0.60, 0.64), (0.55, 0.55)].into_iter().enumerate() {
+            let mut o = Outcomes::NAN;
+            o.peak_speed_m_s = r;
+            rows.push(o.row("a", task as i64 + 1, None, "ref", "ref_task"));
+            o.peak_speed_m_s = z;
+            rows.push(o.row("a", task as i64 + 1, None, "ZUPT", "pos_zupt"));
+        }
+        let fig = BlandAltman::from_rows(
+            &rows,
+            None,
+            &["peak_speed_m_s".to_owned()],
+            Some("synthesised from real kinematics".into()),
+        );
+        // Differences 0.02, 0.04, 0: bias 0.02, SD 0.02.
+        let (b, lo, hi) = fig.panels[0].series[0].1.unwrap();
+        assert!(
+            (b - 0.02).abs() < 1e-12
+                && (hi - b - 1.96 * 0.02).abs() < 1e-12
+                && (b - lo - 1.96 * 0.02).abs() < 1e-12
+        );
+        assert_eq!(fig.panels[0].series[0].0.len(), 3);
+        let dir = std::env::temp_dir().join(format!("imutraj-ba-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("ba.svg");
+        render(&fig, &p).unwrap();
+        let svg = std::fs::read_to_string(&p).unwrap();
+        for want in ["synthesised from real kinematics", "peak_speed_m_s", "method − mocap (m/s)", "ZUPT"] {
+            assert!(svg.contains(want), "{want} missing");
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }

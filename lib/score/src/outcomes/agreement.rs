@@ -108,13 +108,20 @@ pub fn agreement(rows: &[OutcomeRow], phase: Option<i64>) -> Vec<Agreement> {
     out
 }
 
+/// 3 significant decimals below 10, fewer above; never `-0.000`; a true minus sign.
 fn f(v: Option<f64>) -> String {
-    match v {
+    let s = match v {
         Some(x) if x.abs() >= 100.0 => format!("{x:.0}"),
         Some(x) if x.abs() >= 10.0 => format!("{x:.1}"),
         Some(x) => format!("{x:.3}"),
-        None => "–".into(),
-    }
+        None => return "–".into(),
+    };
+    let s = if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        s.trim_start_matches('-').to_owned()
+    } else {
+        s
+    };
+    s.replace('-', "−")
 }
 
 /// Markdown table of [`agreement`] rows.

@@ -46,7 +46,7 @@ pub fn gradient(t: &[f64], x: &[[f64; 3]]) -> Vec<[f64; 3]> {
     if n < 2 {
         return d;
     }
-    for i in 0..n {
+    for (i, di) in d.iter_mut().enumerate() {
         let (a, b) = if i == 0 {
             (0, 1)
         } else if i == n - 1 {
@@ -55,9 +55,7 @@ pub fn gradient(t: &[f64], x: &[[f64; 3]]) -> Vec<[f64; 3]> {
             (i - 1, i + 1)
         };
         let dt = t[b] - t[a];
-        for k in 0..3 {
-            d[i][k] = (x[b][k] - x[a][k]) / dt;
-        }
+        *di = [0, 1, 2].map(|k| (x[b][k] - x[a][k]) / dt);
     }
     d
 }

@@ -13,7 +13,7 @@
 
 /// LDLJ of a segment: times (s), jerk (m/s³), peak speed (m/s).
 pub fn ldlj(t: &[f64], jerk: &[[f64; 3]], peak_speed: f64) -> f64 {
-    if t.len() < 2 || !(peak_speed > 0.0) {
+    if t.len() < 2 || peak_speed.is_nan() || peak_speed <= 0.0 {
         return f64::NAN;
     }
     let j2 = |j: &[f64; 3]| j[0] * j[0] + j[1] * j[1] + j[2] * j[2];

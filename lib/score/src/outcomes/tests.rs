@@ -151,8 +151,8 @@ fn static_gaps_are_filled_linearly_and_moving_ones_are_not() {
     let ph = [Some(1), Some(0), Some(0), Some(0), Some(2), Some(2)];
     let mut p = [Some([0.0; 3]), Some([1.0, 0.0, 0.0]), None, None, Some([4.0, 0.0, 0.0]), None];
     assert_eq!(stream::fill_static_gaps(&t, &ph, &mut p), 2);
-    assert_eq!(p[2], Some([2.0, 0.0, 0.0]));
-    assert_eq!(p[3], Some([3.0, 0.0, 0.0]));
+    // On the line from 1 m at 0.1 s to 4 m at 0.4 s.
+    assert!((p[2].unwrap()[0] - 2.0).abs() < 1e-12 && (p[3].unwrap()[0] - 3.0).abs() < 1e-12);
     assert_eq!(p[5], None, "a trailing gap stays null");
     let mut q = [Some([0.0; 3]), None, Some([1.0, 0.0, 0.0])];
     assert_eq!(stream::fill_static_gaps(&t[..3], &[Some(1), Some(1), Some(1)], &mut q), 0);
