@@ -233,6 +233,16 @@ if _os.path.exists(f"{d}/costs_table.md"):
       "[figures/costs.svg](figures/costs.svg), the thesis's figs. 3.11–3.15). A functional on which "
       "ZUPT is mostly larger than the mocap is one whose minimisation can move ZUPT towards the truth.\n")
     w(open(f"{d}/costs_table.md").read())
+if _os.path.exists(f"{d}/outcomes_agreement.md"):
+    w("## Clinical outcomes\n")
+    w("The drinking task's clinical outcomes per task (`score outcomes`, docs/outcomes.md: movement "
+      "time, peak and mean hand speed, time to peak, movement units, SPARC, log dimensionless jerk, "
+      "path length, range of motion) from each IMU trajectory and from the mocap reference, and "
+      "their Bland–Altman agreement over the cohort (IMU − mocap; "
+      "[figures/outcomes_bland_altman.svg](figures/outcomes_bland_altman.svg)). Both sides are cut "
+      "by the same (IMU-detected) phases, so movement time agrees by construction. Per recording: "
+      "`recordings/<name>/outcomes.ndjson` and `outcomes.csv`, every phase too.\n")
+    w(open(f"{d}/outcomes_agreement.md").read())
 w("## Final-displacement error\n")
 w(final)
 w("\n## Figures\n")

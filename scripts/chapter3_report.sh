@@ -74,5 +74,22 @@ for traj in "$@"; do
 done
 python3 "$(dirname "$0")/costs_figure.py" "$dir/costs.ndjson" "$dir/figures/costs.svg" "$dir/costs_table.md"
 
+# Clinical outcomes per task and phase (docs/outcomes.md), mocap and IMU side by side, per
+# recording (NDJSON and CSV), and their Bland–Altman agreement over the cohort.
+oest=(--est ZUPT=pos_zupt)
+if [ "$rts" = 1 ]; then oest+=(--est RTS=pos_rts); fi
+oest+=(--est optimised=pos_opt)
+: > "$dir/outcomes.ndjson"
+for traj in "$@"; do
+  rdir=$(dirname "$traj") name=$(basename "$(dirname "$traj")")
+  "$bin/score" outcomes --ref ref_task "${oest[@]}" --recording "$name" "$traj" > "$rdir/outcomes.ndjson" 2>> "$dir/score.log"
+  "$bin/score" outcomes --ref ref_task "${oest[@]}" --recording "$name" --format csv "$traj" > "$rdir/outcomes.csv" 2>> "$dir/score.log"
+  cat "$rdir/outcomes.ndjson" >> "$dir/outcomes.ndjson"
+done
+kind="simulated"
+if [ "$source" = real ]; then kind="synthesised from real kinematics"; fi
+"$bin/score" agreement --subtitle "IMU $kind" --plot "$dir/figures/outcomes_bland_altman.svg" \
+  "$dir/outcomes.ndjson" > "$dir/outcomes_agreement.md" 2>> "$dir/score.log"
+
 python3 "$(dirname "$0")/chapter3_readme.py" "$dir" "$source" "$noise" "$seed" "$#" "$tasks" "$participants"
 echo "chapter3: wrote $dir/README.md" >&2
