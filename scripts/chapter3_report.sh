@@ -76,12 +76,13 @@ python3 "$(dirname "$0")/costs_figure.py" "$dir/costs.ndjson" "$dir/figures/cost
 
 # Clinical outcomes per task and phase (docs/outcomes.md), mocap and IMU side by side, per
 # recording (NDJSON and CSV), and their Bland–Altman agreement over the cohort.
-oest=(--est ZUPT=pos_zupt)
-if [ "$rts" = 1 ]; then oest+=(--est RTS=pos_rts); fi
-oest+=(--est optimised=pos_opt)
 : > "$dir/outcomes.ndjson"
 for traj in "$@"; do
   rdir=$(dirname "$traj") name=$(basename "$(dirname "$traj")")
+  oest=(--est ZUPT=pos_zupt)
+  if [ "$rts" = 1 ]; then oest+=(--est RTS=pos_rts); fi
+  # A recording whose participant could not be measured has no trajopt fields.
+  if grep -q '"pos_opt"' "$traj"; then oest+=(--est optimised=pos_opt); fi
   "$bin/score" outcomes --ref ref_task "${oest[@]}" --recording "$name" "$traj" > "$rdir/outcomes.ndjson" 2>> "$dir/score.log"
   "$bin/score" outcomes --ref ref_task "${oest[@]}" --recording "$name" --format csv "$traj" > "$rdir/outcomes.csv" 2>> "$dir/score.log"
   cat "$rdir/outcomes.ndjson" >> "$dir/outcomes.ndjson"
