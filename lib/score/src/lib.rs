@@ -5,6 +5,7 @@
 pub mod aggregate;
 pub mod errors;
 pub mod imu_check;
+pub mod outcomes;
 pub mod residual;
 pub mod segments;
 pub mod slides;
