@@ -157,7 +157,7 @@ $(CH3)/floor/%.ndjson: $(CH3_DATA)/%.ndjson.gz $(CH3)/cal_ideal.json
 # Diagnoses with the simulator's truth (true phases, true orientation) are never results.
 CH3_STAGES := defaults thesis true-phases true-phases-vqf vqf-detector true-phases-orientation
 CH3_STAGE_FLAGS_defaults :=
-CH3_STAGE_FLAGS_thesis := --segment-flags "" --orient-flags "" --zupt-flags --plain
+CH3_STAGE_FLAGS_thesis := --align-flags "" --segment-flags "" --orient-flags "" --zupt-flags --plain
 CH3_STAGE_FLAGS_true-phases := --true-phases TRUTH
 CH3_STAGE_FLAGS_true-phases-vqf := --true-phases TRUTH --orient-flags "--method vqf-offline"
 CH3_STAGE_FLAGS_vqf-detector := --orient-flags "--method vqf-offline" --zupt-flags "--zero-velocity detector"
@@ -167,7 +167,7 @@ CH3_STAGE_DESC := {"defaults": "README pipe (reconstruct.sh defaults)", \
   "true-phases": "true phases, project orientation (rest-anchored), linear ZUPT", \
   "true-phases-vqf": "true phases, VQF 6D offline, linear ZUPT", \
   "vqf-detector": "VQF 6D offline, Skog SHOE rest detector instead of the phases", \
-  "true-phases-orientation": "true phases and true orientation (the floor of this sensor)"}
+  "true-phases-orientation": "true phases and true orientation (accelerometer errors left)"}
 CH3_STAGE_ROWS := $(foreach s,$(CH3_STAGES),$(foreach r,$(CH3_RECS),$(CH3)/stages/$(s)/$(r).ndjson))
 .PHONY: chapter3-stages
 chapter3-stages: build

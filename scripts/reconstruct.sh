@@ -27,7 +27,9 @@
 # pos_mj, pos_opt, pos_opt_rts, pos_opt_imutraj), scores.ndjson (per task, axis and method), table.md, one JSON report per stage
 # (calibrate, align, segment, orient, zupt, trajopt), with --figures, figures/*.svg, and with
 # --report, report.html (imutraj-report recording; REPORT_SUBTITLE sets its subtitle).
-# --*-flags replace a stage's flags (word-split). Defaults: segment "--threshold fixed:0.06
+# --*-flags replace a stage's flags (word-split). Defaults: align "--mount" (the reference in
+# the sensor's frame, the taped-on cluster's rotation fitted from the two rates,
+# docs/vicon-align.md; "" takes the cluster's axes as the sensor's), segment "--threshold fixed:0.06
 # --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess --phase4-search 10" (tuned on the
 # chapter-3 tuning participants ADL001/003/004 only; --phase4-search finds a fourth phase too weak
 # for the threshold in the hold after a task's third, docs/dynamos-segment.md §8; "" runs DynAMoS
@@ -48,7 +50,7 @@ figures=0
 report=0
 label=""
 stage=all
-align_flags=""
+align_flags="--mount"
 segment_flags="--threshold fixed:0.06 --rest-edges 2 --rest-bias --edge-cutoff 6 --no-postprocess --phase4-search 10"
 orient_flags="--method rest-anchored --acc-bias static"
 zupt_flags="--method rts"
@@ -81,7 +83,7 @@ while [ $# -gt 0 ]; do
     --cluster) cluster=$2; shift 2 ;;
     --subject-label) subject_label=$2; shift 2 ;;
     --trial-label) trial_label=$2; shift 2 ;;
-    -h|--help) sed -n '2,43p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,45p' "$0"; exit 0 ;;
     *) echo "reconstruct.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done

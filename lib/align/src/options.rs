@@ -36,6 +36,9 @@ pub struct Options {
     /// Largest accepted residual ratio of the angular velocities after alignment
     /// ([`crate::pairing`]); infinite accepts any pairing.
     pub max_residual: f64,
+    /// Express the reference in the sensor's frame: turn `ref_q` and `ref_gyr` by the
+    /// IMU-to-cluster rotation the pairing check fits ([`crate::pairing`], issue 20 item 5).
+    pub mount: bool,
 }
 
 impl Default for Options {
@@ -55,6 +58,7 @@ impl Default for Options {
             max_second: 0.95,
             gap_factor: 6.5,
             max_residual: crate::pairing::DEFAULT_MAX_RESIDUAL,
+            mount: false,
         }
     }
 }

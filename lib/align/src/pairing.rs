@@ -43,6 +43,9 @@ pub const CHUNK: usize = 10_000;
 pub const DEFAULT_MAX_RESIDUAL: f64 = 0.6;
 /// Fewer moving frames than this decides nothing.
 const MIN_FRAMES: usize = 200;
+/// Smallest [`Pairing::axis_spread`] at which the fitted rotation is applied (`--mount`): below
+/// it the rates turn about one axis and the rotation about that axis is not determined.
+pub const MIN_AXIS_SPREAD: f64 = 0.1;
 /// A frame enters the sums when either rate norm reaches this, rad/s: at rest both are
 /// noise (the gyroscope's white noise, the markers' jitter through the differentiation),
 /// which agree with nothing and would drown a recording that mostly rests (a workbench

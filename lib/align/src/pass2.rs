@@ -114,8 +114,24 @@ pub(crate) fn write_frames<W: Write>(
     mocap: &Mocap,
     m: Mapping,
     rule: GapRule,
+    mount: Option<[f64; 4]>,
     out: &mut Writer<W>,
 ) -> Result<Frames> {
+    // `g ≈ R m` (pairing.rs): R turns cluster-frame vectors into the sensor frame, so the
+    // sensor's pose is ref_q ⊗ R⁻¹ and its rate R · ref_gyr.
+    let mount = mount
+        .map(|[w, x, y, z]| nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)));
+    let to_sensor_q = |q: [f64; 4]| -> [f64; 4] {
+        let Some(r) = mount else { return q };
+        let c = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+        let s = (c * r.inverse()).into_inner();
+        [s.w, s.i, s.j, s.k]
+    };
+    let to_sensor_v = |v: [f64; 3]| -> [f64; 3] {
+        let Some(r) = mount else { return v };
+        let o = r * nalgebra::Vector3::from(v);
+        [o.x, o.y, o.z]
+    };
     let (n_imu, t_first, t_last) = (imu.n, imu.t_first, imu.t_last);
     let src = imu.again.lines(imu.name)?;
     let mut again = Again { imu, src, g_fwd: imu.g.forward()?, next_idx: 0 };
@@ -177,8 +193,8 @@ pub(crate) fn write_frames<W: Write>(
         rec.set_raw(schema::GAP, if gap { "true" } else { "false" });
         rec.set_f64s_opt(schema::REF_POS, fr.pos.as_ref().map(|v| &v[..]));
         no_ref += fr.q.is_none() as usize;
-        rec.set_f64s_opt(schema::REF_Q, fr.q.as_ref().map(|v| &v[..]));
-        rec.set_f64s_opt(schema::REF_GYR, fr.gyr.as_ref().map(|v| &v[..]));
+        rec.set_f64s_opt(schema::REF_Q, fr.q.map(to_sensor_q).as_ref().map(|v| &v[..]));
+        rec.set_f64s_opt(schema::REF_GYR, fr.gyr.map(to_sensor_v).as_ref().map(|v| &v[..]));
         out.write(rec)?;
     }
     Ok(Frames { before, after, gap_frames, sat_frames, no_ref })

@@ -56,6 +56,9 @@ pub struct Report {
     /// Whether the mocap is this IMU's trial: the angular velocities over the whole overlap
     /// ([`crate::pairing`]).
     pub pairing: pairing::Pairing,
+    /// `--mount`: the IMU-to-cluster rotation applied to `ref_q` and `ref_gyr` (`[w, x, y, z]`,
+    /// cluster-frame vectors into the sensor frame), or null (not asked, or not determined).
+    pub mount_q: Option<[f64; 4]>,
     pub mocap_source: &'static str,
     pub mocap_rate_hz: f64,
     pub imu_rate_hz: f64,

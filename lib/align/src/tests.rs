@@ -279,3 +279,44 @@ fn a_jump_in_imu_time_is_an_error_not_an_allocation() {
     let e = run_on(&o, &imu, &rec.mocap, "jump").unwrap_err();
     assert!(e.to_string().contains("spans more than"), "{e}");
 }
+
+/// `--mount` (issue 20 item 5): on the pairing fixture (a 10° IMU-to-cluster rotation), the
+/// reference rate turned into the sensor frame agrees with the gyroscope sample by sample,
+/// and `ref_q` turns by the fitted rotation; without it the 10° shows.
+#[test]
+fn mount_expresses_the_reference_in_the_sensor_frame() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../testdata/cli/vicon-align/pairing.in");
+    let imu = std::fs::read_to_string(format!("{dir}/right.imu.ndjson")).unwrap();
+    let mocap = std::fs::read_to_string(format!("{dir}/mocap.ndjson")).unwrap();
+    let angle = |recs: &[Record]| {
+        // Mean angle between gyr and ref_gyr over the frames turning faster than 0.5 rad/s.
+        let (mut sum, mut n) = (0.0, 0);
+        for r in recs {
+            if let (Ok(g), Ok(Some(m))) = (r.vec3("gyr"), r.vec3_opt("ref_gyr")) {
+                let (g, m) = (nalgebra::Vector3::from(g), nalgebra::Vector3::from(m));
+                if g.norm() > 0.5 && m.norm() > 0.5 {
+                    sum += g.angle(&m).to_degrees();
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 100, "{n} moving frames");
+        sum / n as f64
+    };
+    let (rep, plain) = run_on(&Options::default(), &imu, &mocap, "mount-off").unwrap();
+    assert!(rep.mount_q.is_none());
+    let (rep, mounted) =
+        run_on(&Options { mount: true, ..Options::default() }, &imu, &mocap, "mount-on").unwrap();
+    let q = rep.mount_q.expect("applied");
+    assert_eq!(q, rep.pairing.cluster_to_sensor_q);
+    let (a0, a1) = (angle(&plain), angle(&mounted));
+    assert!(a0 > 5.0 && a1 < 0.5, "rate direction error {a0:.2}° without, {a1:.2}° with --mount");
+    // ref_q · R⁻¹: the two poses differ by the fitted rotation (9.999° in the golden).
+    let q0 = plain.iter().find_map(|r| r.quat_opt("ref_q").ok().flatten()).unwrap();
+    let q1 = mounted.iter().find_map(|r| r.quat_opt("ref_q").ok().flatten()).unwrap();
+    let u = |q: [f64; 4]| {
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+    };
+    let d = u(q0).angle_to(&u(q1)).to_degrees();
+    assert!((d - rep.pairing.rotation_deg).abs() < 1e-6, "{d} vs {}", rep.pairing.rotation_deg);
+}

@@ -68,8 +68,13 @@ pub fn align_with<R: BufRead, W: Write>(
         .map_err(|e| e.in_input(imu_name.clone()))?;
     let (n_gaps, gap_list) = list_clock_gaps(&g, rule, fit.mapping)?;
     let imu = pass2::Imu { again: &again, name: &imu_name, g: &g, n, t_first, t_last, lines: &lines };
-    let frames = pass2::write_frames(&imu, &mocap, fit.mapping, rule, out)?;
-    Ok(make_report(fit, pair, mocap, imu_dt, n, rule, (n_gaps, gap_list), frames))
+    // A rotation fitted from rates about one axis only is not determined (pairing.rs).
+    let mount = (opts.mount && pair.decided && pair.axis_spread >= pairing::MIN_AXIS_SPREAD)
+        .then_some(pair.cluster_to_sensor_q);
+    let frames = pass2::write_frames(&imu, &mocap, fit.mapping, rule, mount, out)?;
+    let mut rep = make_report(fit, pair, mocap, imu_dt, n, rule, (n_gaps, gap_list), frames);
+    rep.mount_q = mount;
+    Ok(rep)
 }
 
 /// IMU pass 1 output: `[t, gyr]` of every sample on disk, the count and span, the first
@@ -185,6 +190,7 @@ fn make_report(
         wide_search: fit.wide,
         windows: fit.windows,
         pairing,
+        mount_q: None,
         mocap_source: mocap.source,
         mocap_rate_hz: 1.0 / mocap.h,
         imu_rate_hz: 1.0 / imu_dt,

@@ -59,6 +59,12 @@ struct Args {
     /// rotation (0 = identical, about 1.4 = unrelated; `inf` accepts any pairing).
     #[arg(long, default_value_t = imutraj_align::pairing::DEFAULT_MAX_RESIDUAL, value_name = "F")]
     max_residual: f64,
+    /// Express the reference in the sensor's frame: `ref_q` and `ref_gyr` turned by the
+    /// IMU-to-cluster rotation fitted from the two angular velocities (the report's
+    /// `pairing.cluster_to_sensor_q`), for a cluster not taped parallel to the sensor. Applied
+    /// only when the pairing is decided and the rates turn about more than one axis.
+    #[arg(long)]
+    mount: bool,
     /// IMU input stream [default: standard input].
     input: Option<PathBuf>,
 }
@@ -86,6 +92,7 @@ fn main() -> ExitCode {
             max_second: a.max_second,
             gap_factor: a.gap_factor,
             max_residual: a.max_residual,
+            mount: a.mount,
         };
         imutraj_align::run(a.input.as_deref(), &opts).map(drop)
     })
