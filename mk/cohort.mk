@@ -9,3 +9,11 @@ test: cohort-test
 cohort-test:
 	@if [ "$(COHORT_BIN)" = "$(or $(CARGO_TARGET_DIR),target)/debug" ]; then $(CARGO) build --workspace --locked --quiet; fi
 	@scripts/cohort_test.sh $(COHORT_BIN)
+
+# The README's "Your own recordings" walk-through as a test (issue 20 item 7).
+.PHONY: walkthrough-test
+test: walkthrough-test
+
+walkthrough-test:
+	@if [ "$(COHORT_BIN)" = "$(or $(CARGO_TARGET_DIR),target)/debug" ]; then $(CARGO) build --workspace --locked --quiet; fi
+	@scripts/walkthrough_test.sh $(COHORT_BIN)

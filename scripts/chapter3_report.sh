@@ -29,7 +29,13 @@ if [ "$rts" = 1 ] && grep -q -l '"pos_opt_rts"' "$@" 2> /dev/null; then est+=(--
 est+=(--est imutraj-objective=pos_opt_imutraj)
 mkdir -p "$dir/figures"
 
-"$bin/score" --ref ref_task "${est[@]}" "$@" > "$dir/scores.ndjson" 2> "$dir/score.log"
+# zupt's IMU-only verdict per task (docs/zupt.md, "Residual check"), one report per input.
+zrep=()
+for t in "$@"; do
+  if [ -f "$(dirname "$t")/zupt.json" ]; then zrep+=(--zupt-report "$(dirname "$t")/zupt.json"); fi
+done
+if [ "${#zrep[@]}" != $((2 * $#)) ]; then zrep=(); fi
+"$bin/score" --ref ref_task "${est[@]}" "${zrep[@]}" "$@" > "$dir/scores.ndjson" 2> "$dir/score.log"
 # The thesis's plain ZUPT (mk/chapter3.mk, plain/) joins the rows, so the tables show it too.
 rows=("$dir/scores.ndjson")
 if [ -d "$dir/plain" ]; then

@@ -422,6 +422,7 @@ pub fn fit_stancin(s: &Session, r: &Regions, opt: &FitOptions) -> Result<(Imutra
         gravity: g,
         angle_deg: opt.angle_deg,
         acc_bias: opt.acc_bias.name(),
+        from_unit: None,
         acc: SensorCal::new(&a0, &kv_a),
         gyr: SensorCal::new(&w0, &kv_g),
         mag,

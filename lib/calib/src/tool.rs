@@ -32,6 +32,8 @@ pub struct FitArgs {
     pub angle_deg: f64,
     pub rate_hz: Option<f64>,
     pub acc_bias: AccBias,
+    /// The session is in raw counts (issue 20 item 4): the file says so and `apply` takes counts.
+    pub raw: bool,
     pub out: PathBuf,
 }
 
@@ -77,7 +79,8 @@ pub fn fit(input: Option<&Path>, a: &FitArgs, diag: &mut dyn FnMut(&str)) -> Res
     let opt = FitOptions { angle_deg: a.angle_deg, integration, gravity: G, acc_bias: a.acc_bias };
     let warnings = match a.method {
         Method::Stancin => {
-            let (file, w) = fit_stancin(&s, &regions, &opt).map_err(|e| e.in_input(name.clone()))?;
+            let (mut file, w) = fit_stancin(&s, &regions, &opt).map_err(|e| e.in_input(name.clone()))?;
+            file.from_unit = a.raw.then_some("counts");
             write_fit(&a.out, &file, &w, &name, diag)?;
             w
         }
@@ -90,7 +93,8 @@ pub fn fit(input: Option<&Path>, a: &FitArgs, diag: &mut dyn FnMut(&str)) -> Res
                 a.angle_deg,
                 a.regions.as_ref().map_or("from `pose`".to_owned(), |p| p.display().to_string()),
             );
-            let (file, w) = fit_ferraris(&s, &regions, &opt, Unit::MPerS2, Unit::RadPerS, Some(comment))
+            let (acc_in, gyr_in) = if a.raw { (Unit::Au, Unit::Au) } else { (Unit::MPerS2, Unit::RadPerS) };
+            let (file, w) = fit_ferraris(&s, &regions, &opt, acc_in, gyr_in, Some(comment))
                 .map_err(|e| e.in_input(name.clone()))?;
             write_fit(&a.out, &file, &w, &name, diag)?;
             w

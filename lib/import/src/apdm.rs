@@ -210,24 +210,8 @@ mod tests {
     fn mutations_never_panic() {
         // xorshift: 500 mutated copies (up to 8 bytes each, one in four truncated).
         let b = fixture();
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
-        for _ in 0..500 {
-            let mut m = b.clone();
-            for _ in 0..1 + rnd() % 8 {
-                let i = (rnd() as usize) % m.len();
-                m[i] = rnd() as u8;
-            }
-            if rnd() % 4 == 0 {
-                let c = (rnd() as usize) % m.len();
-                m.truncate(c);
-            }
-            let _ = read("x.h5", &m, Some("XI-000123"));
-        }
+        crate::for_each_mutation(&b, 0x9e37_79b9_7f4a_7c15u64, 500, |m| {
+            let _ = read("x.h5", m, Some("XI-000123"));
+        });
     }
 }

@@ -1,5 +1,9 @@
 //! A small C3D reader: header, parameter section and 3-D point frames.
 //!
+//! Over 600 lines because the header, the parameter section and the three processor
+//! encodings are one format that every stream of the file needs (points here, analog channels
+//! and rotations in `c3d/streams.rs` read the same parameters).
+//!
 //! Why our own: crate `c3dio` 0.8 fails on real Vicon Nexus and OptiTrack Motive exports
 //! (`InvalidParameterData`, `InvalidDataType`) and panics on one of them (see
 //! `docs/mocap-import.md`). The format is documented by the C3D.org *User Guide*

@@ -240,24 +240,8 @@ mod tests {
     #[test]
     fn mutations_never_panic() {
         let b = fixture("ax6_unpacked.cwa");
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
-        for _ in 0..3000 {
-            let mut m = b.clone();
-            for _ in 0..1 + rnd() % 8 {
-                let i = (rnd() as usize) % m.len();
-                m[i] = rnd() as u8;
-            }
-            if rnd() % 4 == 0 {
-                let c = (rnd() as usize) % m.len();
-                m.truncate(c);
-            }
-            let _ = parse("x.cwa", &m);
-        }
+        crate::for_each_mutation(&b, 0x2545_f491_4f6c_dd1du64, 3000, |m| {
+            let _ = parse("x.cwa", m);
+        });
     }
 }

@@ -2,6 +2,9 @@
 //! `sensor` / `axis`), imucal calibration sessions (a `part` region column), and vendor
 //! exports whose columns, units and clocks [`crate::imu_vendor`] resolves.
 //!
+//! Over 600 lines because every dialect below shares the one row loop of [`ImuCsv`] and its
+//! unit and column tables; the tables (`Unit`, `ColumnMap`) are the part that could move out.
+//!
 //! Lab files come in many dialects, so the table reader takes: a delimiter (`,` `;` tab,
 //! or found from a `sep=X` first line or the header row), decimal commas, comment lines,
 //! skipped preamble rows, a units row (each column's unit string, refused when unknown with

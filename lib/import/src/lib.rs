@@ -240,3 +240,27 @@ mod tests;
 
 #[cfg(test)]
 mod mutation_tests;
+
+/// Test helper: `n` mutated copies of `bytes` (xorshift from `seed`: up to 8 bytes replaced,
+/// one copy in four also truncated), each given to `f`; the importers' "never a panic" tests.
+#[cfg(test)]
+pub(crate) fn for_each_mutation(bytes: &[u8], mut seed: u64, n: usize, mut f: impl FnMut(&[u8])) {
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    for _ in 0..n {
+        let mut m = bytes.to_vec();
+        for _ in 0..1 + rnd() % 8 {
+            let i = (rnd() as usize) % m.len();
+            m[i] = rnd() as u8;
+        }
+        if rnd() % 4 == 0 {
+            let c = (rnd() as usize) % m.len();
+            m.truncate(c);
+        }
+        f(&m);
+    }
+}

@@ -46,6 +46,49 @@ pub fn mocap_import<W: Write>(o: &MocapOptions, out: &mut Writer<W>) -> Result<(
     mocap_import_with(o, out, &mut |m| eprintln!("mocap-import: {m}"))
 }
 
+/// The marker names of a mocap file, sorted (`mocap-import --list`): what `--markers` and
+/// `vicon-align --cluster` can name. Read from the first frame written, so only as much of
+/// the file as that frame needs is converted.
+pub fn list_markers(o: &MocapOptions) -> Result<Vec<String>> {
+    /// Keeps the first line, then refuses more (the import stops as on a closed pipe).
+    struct FirstLine(Vec<u8>);
+    impl Write for FirstLine {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            if self.0.contains(&b'\n') {
+                return Err(std::io::ErrorKind::BrokenPipe.into());
+            }
+            self.0.extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut sink = FirstLine(Vec::new());
+    let res = {
+        let mut w = Writer::new(&mut sink, "<list>");
+        mocap_import_with(o, &mut w, &mut |_| {}).and_then(|()| w.flush())
+    };
+    match res {
+        Err(e) if e.kind != imutraj_core::error::Kind::BrokenPipe => return Err(e),
+        _ => {}
+    }
+    let name = o.file.display().to_string();
+    let line = sink.0.split(|&b| b == b'\n').next().unwrap_or_default();
+    if line.is_empty() {
+        return Err(Error::data_in(name, "no frame to list markers from"));
+    }
+    let v: serde_json::Value = serde_json::from_slice(line)
+        .map_err(|e| Error::data_in(name.clone(), format!("first frame: {e}")))?;
+    let Some(m) = v.get("markers").and_then(|m| m.as_object()) else {
+        return Err(Error::data_in(
+            name,
+            "its frames carry no `markers` (a rigid-body pose or analog file?)",
+        ));
+    };
+    Ok(m.keys().cloned().collect())
+}
+
 /// [`mocap_import`] with its warnings (each a line without the tool's name) to `warn`.
 pub fn mocap_import_with<W: Write>(
     o: &MocapOptions,

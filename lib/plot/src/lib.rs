@@ -110,7 +110,7 @@ pub(crate) fn tick(v: &f64) -> String {
 }
 
 /// A padded range that contains every value (and is never empty).
-pub(crate) fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+pub fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
         lo = lo.min(v);

@@ -84,19 +84,6 @@ fn tick(v: &f64) -> String {
     if s == "-0" || s.is_empty() { "0".into() } else { s.replace('-', "−") }
 }
 
-fn span(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return 0.0..1.0;
-    }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5f64.max(lo.abs() * 0.1) };
-    (lo - pad)..(hi + pad)
-}
-
 fn svg(
     w: u32,
     h: u32,
@@ -132,7 +119,7 @@ pub fn segmentation(t: &[f64], omega: &[f64], seg: Option<&Value>, caption: &str
         .unwrap_or_default();
     svg(1100, 340, |root| {
         let root = root.titled(caption, ("sans-serif", 18)).map_err(pe)?;
-        let xr = span(pts.iter().map(|p| p.0));
+        let xr = imutraj_plot::range(pts.iter().map(|p| p.0));
         let top = pts.iter().map(|p| p.1).fold(th.unwrap_or(0.0), f64::max);
         // Head room above the tallest peak for the legend and the task labels.
         let yr = 0.0..(top * 1.4).max(1e-3);
@@ -284,14 +271,15 @@ pub fn task(d: &TaskData, methods: &[String], caption: &str) -> Result<String, S
         let root = root.titled(caption, ("sans-serif", 18)).map_err(pe)?;
         let (top, bottom) = root.split_vertically(630);
         let panels = top.split_evenly((3, 1));
-        let xr = span(ts.iter().copied());
+        let xr = imutraj_plot::range(ts.iter().copied());
         let names = ["x", "y", "z"];
         for k in 0..4 {
             let area = if k < 3 { &panels[k] } else { &bottom };
             let val = |c: &C, i: usize| -> Option<f64> {
                 if k < 3 { c.3[i].map(|v| 100.0 * v[k]) } else { c.4[i] }
             };
-            let yr = span(curves.iter().flat_map(|c| (0..ts.len()).filter_map(move |i| val(c, i))));
+            let yr =
+                imutraj_plot::range(curves.iter().flat_map(|c| (0..ts.len()).filter_map(move |i| val(c, i))));
             let yr = if k == 0 { yr.start..yr.end + 0.45 * (yr.end - yr.start) } else { yr };
             // Speed: scaled to the reference's peak (×1.6) so a method's spike at a task's end
             // (a jump of its position) does not flatten every profile; higher values are

@@ -42,6 +42,11 @@ enum Cmd {
         /// Accelerometer bias of the stancin method (ferraris always uses imucal's on-axis b_a)
         #[arg(long, value_enum, default_value = "six-mean")]
         acc_bias: AccBias,
+        /// The session is in raw sensor counts (`imu-import --acc-unit counts --gyr-unit
+        /// counts`): the calibration maps counts to m/s² and rad/s, and `apply` then takes a
+        /// stream in the same counts
+        #[arg(long)]
+        raw: bool,
         /// Calibration file to write
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
@@ -69,8 +74,8 @@ fn main() -> ExitCode {
     let args = Args::parse();
     let mut warn = |w: &str| eprintln!("imu-calibrate: warning: {w}");
     imutraj_core::cli::run("imu-calibrate", || match args.cmd {
-        Cmd::Fit { input, method, regions, angle, rate, acc_bias, out } => {
-            let opt = FitArgs { method, regions, angle_deg: angle, rate_hz: rate, acc_bias, out };
+        Cmd::Fit { input, method, regions, angle, rate, acc_bias, raw, out } => {
+            let opt = FitArgs { method, regions, angle_deg: angle, rate_hz: rate, acc_bias, raw, out };
             tool::fit(input.as_deref(), &opt, &mut warn)
         }
         Cmd::Apply { input, cal, full_scale_acc, full_scale_gyr, report } => {

@@ -1,6 +1,7 @@
 //! `mocap-import`: a motion-capture file (C3D, Vicon Nexus CSV, marker CSV, BROAD .mat) as
 //! an imutraj mocap stream on standard output.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,6 +50,10 @@ struct Args {
     /// C3D: write one rigid body of the ROTATION group as ref_pos (m) / ref_q.
     #[arg(long, value_name = "NAME", conflicts_with = "analog")]
     body: Option<String>,
+    /// List the file's marker names (one per line, sorted) instead of converting it: the
+    /// names `--markers` and `vicon-align --cluster` take.
+    #[arg(long, conflicts_with_all = ["analog", "rotations", "body"])]
+    list: bool,
 }
 
 fn main() -> ExitCode {
@@ -66,6 +71,13 @@ fn main() -> ExitCode {
             rotations: a.rotations,
             body: a.body,
         };
+        if a.list {
+            let mut w = std::io::stdout().lock();
+            for m in imutraj_import::tool::list_markers(&o)? {
+                writeln!(w, "{m}").map_err(|e| imutraj_core::Error::io("<stdout>", &e))?;
+            }
+            return Ok(());
+        }
         imutraj_import::tool::mocap_import(&o, &mut imutraj_core::cli::stdout_writer())
     })
 }

@@ -155,6 +155,10 @@ pub struct ImutrajFile {
     pub angle_deg: f64,
     /// Accelerometer bias estimate: "six-mean" (thesis) or "norm" (`--acc-bias norm`).
     pub acc_bias: &'static str,
+    /// `"counts"`: the session was in raw sensor counts (`fit --raw`), so the matrices map
+    /// counts to m/s² and rad/s; absent: SI in (m/s², rad/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from_unit: Option<&'static str>,
     pub acc: SensorCal,
     pub gyr: SensorCal,
     #[serde(skip_serializing_if = "Option::is_none")]

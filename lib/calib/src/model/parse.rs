@@ -175,6 +175,14 @@ impl Calibration {
             None | Some(Value::Null) => None,
             Some(x) => Some(vec3(x, "mag.hard_iron", path)?),
         };
+        // `fit --raw`: the matrices take raw counts (a.u.) in.
+        let raw = match v.get("from_unit") {
+            None | Some(Value::Null) => false,
+            Some(Value::String(s)) if s == "counts" => true,
+            Some(x) => {
+                return Err(bad(path, format!("`from_unit` must be \"counts\" or absent (SI), got {x}")));
+            }
+        };
         Ok(Calibration {
             format: Format::Imutraj,
             acc_matrix: mat3(field(acc, "matrix", path)?, "acc.matrix", path)?,
@@ -183,8 +191,8 @@ impl Calibration {
             gyr_bias: vec3(field(gyr, "bias", path)?, "gyr.bias", path)?,
             k_ga,
             mag_hard_iron,
-            acc_in: Unit::MPerS2,
-            gyr_in: Unit::RadPerS,
+            acc_in: if raw { Unit::Au } else { Unit::MPerS2 },
+            gyr_in: if raw { Unit::Au } else { Unit::RadPerS },
             acc_out: Unit::MPerS2,
             gyr_out: Unit::RadPerS,
         })

@@ -18,6 +18,7 @@ fn imutraj_file_round_trip_and_apply() {
         gravity: G,
         angle_deg: 360.0,
         acc_bias: "six-mean",
+        from_unit: None,
         acc: SensorCal::new(&b, &m),
         gyr: SensorCal::new(&(b * 0.01), &(m * 1.1)),
         mag: Some(MagCal { hard_iron: [1.0, 2.0, 3.0], field_ut: 50.0, rms_residual_ut: 0.0, samples: 9 }),
@@ -244,4 +245,27 @@ fn the_header_is_checked() {
         meta.as_object_mut().unwrap().remove(k);
     }
     Calibration::from_value(&meta, "meta.json").unwrap();
+}
+
+/// `fit --raw` (issue 20 item 4): `"from_unit": "counts"` makes the matrices take counts in;
+/// any other value is refused, naming the key.
+#[test]
+fn from_unit_counts_takes_raw_input() {
+    let file = |u: &str| {
+        format!(
+            r#"{{"format":"imutraj-calibration","format_version":1,"method":"stancin",{u}
+            "acc":{{"matrix":[[200,0,0],[0,210,0],[0,0,205]],"bias":[10,-5,3]}},
+            "gyr":{{"matrix":[[16,0,0],[0,16.5,0],[0,0,16.2]],"bias":[1,0,-1]}}}}"#
+        )
+    };
+    let v: serde_json::Value = serde_json::from_str(&file(r#""from_unit":"counts","#)).unwrap();
+    let c = Calibration::from_value(&v, "raw.json").unwrap();
+    assert_eq!((c.acc_in, c.gyr_in), (Unit::Au, Unit::Au));
+    assert!(c.plausibility().is_ok(), "{:?}", c.plausibility());
+    // The same matrices read as SI are implausible (200 counts per m/s² is no SI scale).
+    let v: serde_json::Value = serde_json::from_str(&file("")).unwrap();
+    assert!(Calibration::from_value(&v, "si.json").is_err());
+    let v: serde_json::Value = serde_json::from_str(&file(r#""from_unit":"volts","#)).unwrap();
+    let e = Calibration::from_value(&v, "bad.json").unwrap_err().to_string();
+    assert!(e.contains("from_unit"), "{e}");
 }
