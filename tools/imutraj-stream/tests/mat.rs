@@ -47,7 +47,12 @@ fn the_project_reader_reads_every_numeric_variable() {
     for (name, vals) in &want {
         let vals = vals.as_array().unwrap();
         if vals.iter().any(Value::is_string) {
-            assert!(!m.has(name), "{name} is a cell array, which matfile skips");
+            // A cell array of strings: listed by the reader (lib/import/src/mat/v5.rs reads
+            // cells), but not a numeric variable.
+            // A cell array of strings: listed by the reader (lib/import/src/mat/v5.rs reads
+            // cells), but not a numeric variable.
+            assert!(m.names().iter().any(|n| n == name), "{name} is listed");
+            assert!(!m.has(name), "{name} is a cell array, not numeric");
             continue;
         }
         let rows = m.rows(name, 1, Some(vals.len())).unwrap();
@@ -57,7 +62,7 @@ fn the_project_reader_reads_every_numeric_variable() {
         numeric += 1;
     }
     assert_eq!(numeric, 15);
-    assert_eq!(m.names().len(), 15);
+    assert_eq!(m.names().len(), want.len());
 }
 
 #[test]
