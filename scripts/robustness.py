@@ -88,8 +88,12 @@ def mutate_field(line, key, value_text):
 
 
 def first_line(stderr):
-    s = stderr.strip()
-    return s.splitlines()[0] if s else ""
+    """The first stderr line that is not a warning: a tool may warn before it fails or
+    skips (zupt names doubtful tasks, docs/zupt.md "Residual check"), and the error is
+    what these checks judge."""
+    lines = [ln for ln in stderr.strip().splitlines()
+             if ": warning: " not in ln and ": doubtful: " not in ln]
+    return lines[0] if lines else (stderr.strip().splitlines() or [""])[0]
 
 
 def panicked(status, stderr):
@@ -383,7 +387,7 @@ def run_scenarios(res, b, env, work):
         outo = [json.loads(ln) for ln in out.split(b"\n") if ln.strip()]
         field = {"orient": "acc_free", "zupt": "pos_zupt", "trajopt": "pos_opt"}[name]
         skipped = sorted(t["task"] for t in rep.get("tasks", []) if t.get("skipped"))
-        msg_ok = stderr.startswith(f"{name}: <stdin>:{sat_line}: task 2 skipped: ") and "saturated" in first_line(stderr)
+        msg_ok = first_line(stderr).startswith(f"{name}: <stdin>:{sat_line}: task 2 skipped: ") and "saturated" in first_line(stderr)
         nulls = all(o.get(field) is None for o in outo if o.get("task") == 2)
         others = all(o.get(field) is not None for o in outo if o.get("task") in (1, 3))
         ok = msg_ok and skipped == [2] and nulls and others and len(outo) == len(v)
