@@ -269,7 +269,9 @@ w(final)
 w("\n## Figures\n")
 for f, what in [("task_trajectory.svg", "reference vs DDI vs ZUPT vs optimised, one task, per axis (thesis fig. 3.17)"),
                 ("errors_cm.svg", "per-subject error distributions per method, cm (figs. 3.18–3.20)"),
+                ("errors_cm_ddi.svg", "the same for DDI alone (its drift would squash the other boxes)"),
                 ("errors_pct.svg", "the same in % of the range of motion (figs. 3.21–3.23)"),
+                ("errors_pct_ddi.svg", "DDI in % of the range of motion"),
                 ("task_velocity.svg", "velocity of mocap vs ZUPT, one task (fig. 3.24)")]:
     w(f"- [{f}](figures/{f}): {what}" + (" — IMU synthesised from real kinematics" if real else " — simulated"))
 w("\nFiles: `scores.ndjson` (one row per task, axis and method), `summary_by_subject.ndjson`, "

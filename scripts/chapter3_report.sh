@@ -62,10 +62,21 @@ if [ ${#floor[@]} -gt 0 ]; then
 fi
 
 first=$1
-"$bin/score" plot errors --metric mae-cm --out "$dir/figures/errors_cm.svg" "$dir/scores.ndjson"
-"$bin/score" plot errors --metric mae-pct --out "$dir/figures/errors_pct.svg" "$dir/scores.ndjson"
-"$bin/score" plot task --task 3 "${est[@]}" --out "$dir/figures/task_trajectory.svg" "$first"
-"$bin/score" plot velocity --task 3 --est ZUPT=vel_zupt --out "$dir/figures/task_velocity.svg" "$first"
+# Every figure says where its data come from; DDI (metres of drift) gets its own boxplot so
+# it does not squash the other methods' boxes (issue 21 item 3).
+if [ "$source" = real ]; then sub="IMU synthesised from real kinematics"; else sub="simulated"; fi
+others=()
+for e in "${est[@]}"; do case "$e" in --est|DDI=*) ;; *) others+=(--est "$e") ;; esac; done
+for m in cm pct; do
+  "$bin/score" plot errors --metric "mae-$m" "${others[@]}" --subtitle "$sub" \
+    --out "$dir/figures/errors_$m.svg" "$dir/scores.ndjson"
+  "$bin/score" plot errors --metric "mae-$m" --est DDI=pos_ddi --subtitle "$sub" \
+    --out "$dir/figures/errors_${m}_ddi.svg" "$dir/scores.ndjson"
+done
+"$bin/score" plot task --task 3 "${est[@]}" --subtitle "$sub" --out "$dir/figures/task_trajectory.svg" "$first"
+vel=(--est ZUPT=vel_zupt)
+if [ "$rts" = 1 ]; then vel+=(--est RTS=vel_rts); fi
+"$bin/score" plot velocity --task 3 "${vel[@]}" --subtitle "$sub" --out "$dir/figures/task_velocity.svg" "$first"
 
 # The thesis's functional-selection experiment (§3.3.6, figs. 3.11–3.15): every functional of
 # the mocap trajectory and of ZUPT per task, with each recording's own subject file.

@@ -7,7 +7,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, legend, pe, range, render};
+use super::{Figure, legend, pe, range, render};
 use imutraj_core::error::{Error, Result};
 use imutraj_score::outcomes::agreement::{bland_altman, methods, pairs};
 use imutraj_score::outcomes::tool::{AgreementArgs, agreement_rows, write_agreement};
@@ -147,7 +147,7 @@ impl Figure for BlandAltman {
                 )))
                 .map_err(pe)?;
             for (j, (pts, lim)) in p.series.iter().enumerate() {
-                let color = PALETTE[j % PALETTE.len()];
+                let color = super::method_colour(&self.methods[j]);
                 let ann = chart
                     .draw_series(pts.iter().map(|q| Circle::new(*q, 3, color.mix(0.7).filled())))
                     .map_err(pe)?;

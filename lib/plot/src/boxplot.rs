@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, legend, pe, range, render, tick};
+use super::{Figure, legend, pe, range, render, tick};
 use imutraj_core::error::{Error, Result};
 use imutraj_score::errors::{Label, Method, TaskRow};
 
@@ -178,7 +178,7 @@ impl Figure for ErrorBoxes {
                 .draw()
                 .map_err(pe)?;
             for (j, m) in self.methods.iter().enumerate() {
-                let color = PALETTE[j % PALETTE.len()];
+                let color = super::method_colour(&m.field);
                 let style = ShapeStyle::from(&color).stroke_width(2);
                 let mut shapes: Vec<PathElement<(f64, f64)>> = Vec::new();
                 let mut marks: Vec<(f64, f64)> = Vec::new();
@@ -222,6 +222,8 @@ pub struct ErrorsPlot {
     pub methods: Vec<Method>,
     pub metric: BoxMetric,
     pub out: PathBuf,
+    /// Appended to the title (where the data come from).
+    pub subtitle: Option<String>,
 }
 
 /// Read `score` task rows and draw the per-subject boxplots.
@@ -261,7 +263,8 @@ pub fn plot_errors(inputs: &[PathBuf], o: &ErrorsPlot) -> Result<()> {
         BoxMetric::MaeCm | BoxMetric::MaePct => "Mean absolute error per task",
         BoxMetric::FinalCm => "Final-displacement error per task",
     };
-    let fig = ErrorBoxes::from_rows(&rows, &methods, o.metric, format!("{what}: {}", names.join(", ")));
+    let title = super::task::with_subtitle(format!("{what}: {}", names.join(", ")), o.subtitle.as_deref());
+    let fig = ErrorBoxes::from_rows(&rows, &methods, o.metric, title);
     render(&fig, &o.out)
 }
 

@@ -45,6 +45,29 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(86, 180, 233),
 ];
 
+/// Colours for methods beyond the six of [`PALETTE`] (grey last: an unknown method).
+pub const EXTRA: [RGBColor; 3] = [RGBColor(160, 130, 0), RGBColor(90, 60, 150), RGBColor(120, 120, 120)];
+
+/// One colour per method in every figure and report (issue 21: a consistent palette), from
+/// its field (`pos_zupt`, `vel_zupt`) or its legend name (`ZUPT`, `RTS smoother`, …); case,
+/// spaces and punctuation are ignored. An unknown method is grey.
+pub fn method_colour(name: &str) -> RGBColor {
+    let k: String = name.chars().filter(char::is_ascii_alphanumeric).collect::<String>().to_ascii_lowercase();
+    let k = k.strip_prefix("pos").or_else(|| k.strip_prefix("vel")).unwrap_or(&k);
+    let i = match k {
+        "ddi" => 0,
+        "zupt" => 1,
+        "rts" | "rtssmoother" => 2,
+        "mj" | "minjerk" | "minimumjerk" => 3,
+        "opt" | "optimised" | "optimized" => 4,
+        "optrts" | "optimisedfromrts" => 5,
+        "optimutraj" | "imutrajobjective" => 6,
+        "zuptplain" => 7,
+        _ => 8,
+    };
+    if i < PALETTE.len() { PALETTE[i] } else { EXTRA[i - PALETTE.len()] }
+}
+
 /// Colour of the reference (mocap) curves.
 pub const REF_COLOR: RGBColor = RGBColor(0, 0, 0);
 
@@ -257,5 +280,44 @@ mod render_tests {
         let f = TemplateFigure { t: vec![0.0, 1.0], v: vec![0.0, 1.0], points: vec![], y_label: "v".into() };
         let e = render(&f, Path::new("/nonexistent-dir-imutraj/x.svg")).unwrap_err();
         assert_eq!(e.kind, imutraj_core::error::Kind::Usage);
+    }
+}
+
+#[cfg(test)]
+mod colour_tests {
+    use super::*;
+
+    /// A method keeps its colour whether named by field or legend, in any figure; the eight
+    /// known methods are told apart; an unknown one is grey.
+    #[test]
+    fn one_colour_per_method() {
+        assert_eq!(method_colour("pos_zupt"), method_colour("ZUPT"));
+        assert_eq!(method_colour("vel_zupt"), method_colour("zupt"));
+        assert_eq!(method_colour("pos_rts"), method_colour("RTS smoother"));
+        assert_eq!(method_colour("pos_opt_rts"), method_colour("optimised-from-RTS"));
+        let known = [
+            "DDI",
+            "ZUPT",
+            "RTS",
+            "min-jerk",
+            "optimised",
+            "optimised from RTS",
+            "imutraj objective",
+            "ZUPT-plain",
+        ];
+        let c: Vec<RGBColor> = known.iter().map(|k| method_colour(k)).collect();
+        for i in 0..c.len() {
+            for j in 0..i {
+                assert_ne!(c[i], c[j], "{} and {}", known[i], known[j]);
+            }
+        }
+        assert_eq!(method_colour("something else"), RGBColor(120, 120, 120));
+    }
+
+    #[test]
+    fn titles_say_where_the_data_come_from() {
+        assert_eq!(task::with_subtitle("Position".into(), Some("simulated")), "Position — simulated");
+        assert_eq!(task::with_subtitle("Position".into(), Some("")), "Position");
+        assert_eq!(task::with_subtitle("Position".into(), None), "Position");
     }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Figure, PALETTE, REF_COLOR, legend, pe, range, render, tick};
+use super::{Figure, REF_COLOR, legend, pe, range, render, tick};
 use imutraj_core::cli;
 use imutraj_core::error::{Error, Result};
 use imutraj_score::errors::{Label, Method};
@@ -153,12 +153,8 @@ impl Figure for AxesFigure {
                 .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(pe)?;
-            let mut c = 0;
             for (name, s, is_ref) in &self.curves {
-                let color = if *is_ref { REF_COLOR } else { PALETTE[c % PALETTE.len()] };
-                if !*is_ref {
-                    c += 1;
-                }
+                let color = if *is_ref { REF_COLOR } else { super::method_colour(name) };
                 let style = ShapeStyle::from(&color).stroke_width(if *is_ref { 3 } else { 2 });
                 // One line per run of samples without nulls.
                 let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
@@ -193,6 +189,16 @@ pub struct TaskPlot {
     pub methods: Vec<Method>,
     pub select: TaskSelect,
     pub out: PathBuf,
+    /// Appended to the title (where the data come from).
+    pub subtitle: Option<String>,
+}
+
+/// `title` with the data's provenance appended: `… — simulated`.
+pub(crate) fn with_subtitle(title: String, subtitle: Option<&str>) -> String {
+    match subtitle {
+        Some(s) if !s.is_empty() => format!("{title} — {s}"),
+        _ => title,
+    }
 }
 
 fn title(sel: &TaskSelect, what: &str) -> String {
@@ -210,12 +216,12 @@ fn title(sel: &TaskSelect, what: &str) -> String {
 pub fn plot_task(inputs: &[PathBuf], o: &TaskPlot) -> Result<()> {
     let fields: Vec<String> = o.methods.iter().map(|m| m.field.clone()).collect();
     let s = read_task(inputs, &o.select, &o.reference, &fields)?;
-    let mut curves = vec![(format!("reference ({})", o.reference), s.reference, true)];
+    let mut curves = vec![("mocap reference".to_string(), s.reference, true)];
     for (m, v) in o.methods.iter().zip(s.series) {
         curves.push((m.label.clone(), v, false));
     }
     let fig = AxesFigure {
-        title: title(&o.select, "Position in the task frame"),
+        title: with_subtitle(title(&o.select, "Position in the task frame"), o.subtitle.as_deref()),
         unit: "cm".into(),
         quantity: "position".into(),
         scale: 100.0,
@@ -235,6 +241,8 @@ pub struct VelocityPlot {
     pub methods: Vec<Method>,
     pub select: TaskSelect,
     pub out: PathBuf,
+    /// Appended to the title (where the data come from).
+    pub subtitle: Option<String>,
 }
 
 /// Thesis fig. 3.24: velocity profiles of the mocap reference against the estimates.
@@ -243,15 +251,15 @@ pub fn plot_velocity(inputs: &[PathBuf], o: &VelocityPlot) -> Result<()> {
     let ref_field = o.ref_vel.clone().unwrap_or_else(|| o.reference.clone());
     let s = read_task(inputs, &o.select, &ref_field, &fields)?;
     let (rv, rname) = match &o.ref_vel {
-        Some(f) => (s.reference, format!("reference ({f})")),
-        None => (differentiate(&s.t, &s.reference), format!("reference (d/dt {})", o.reference)),
+        Some(_) => (s.reference, "mocap reference".to_string()),
+        None => (differentiate(&s.t, &s.reference), "mocap reference".to_string()),
     };
     let mut curves = vec![(rname, rv, true)];
     for (m, v) in o.methods.iter().zip(s.series) {
         curves.push((m.label.clone(), v, false));
     }
     let fig = AxesFigure {
-        title: title(&o.select, "Velocity in the task frame"),
+        title: with_subtitle(title(&o.select, "Velocity in the task frame"), o.subtitle.as_deref()),
         unit: "m/s".into(),
         quantity: "velocity".into(),
         scale: 1.0,

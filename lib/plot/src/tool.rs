@@ -51,6 +51,9 @@ pub enum PlotCommand {
         /// Output figure (.svg or .png).
         #[cfg_attr(feature = "clap", arg(short, long))]
         out: PathBuf,
+        /// Added to the title (where the data come from, e.g. "simulated").
+        #[cfg_attr(feature = "clap", arg(long, value_name = "TEXT"))]
+        subtitle: Option<String>,
         /// `score` row files (default: standard input).
         inputs: Vec<PathBuf>,
     },
@@ -99,6 +102,10 @@ pub struct TaskArgs {
     /// Output figure (.svg or .png).
     #[cfg_attr(feature = "clap", arg(short, long))]
     pub out: PathBuf,
+    /// Added to the title, e.g. "IMU synthesised from real kinematics" or "simulated"
+    /// (issue 21: every figure says where its data come from).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "TEXT"))]
+    pub subtitle: Option<String>,
     /// Input streams (default: standard input).
     pub inputs: Vec<PathBuf>,
 }
@@ -147,6 +154,7 @@ pub fn plot(p: &PlotCommand) -> Result<()> {
                     methods: methods(est)?,
                     select: select(task),
                     out: task.out.clone(),
+                    subtitle: task.subtitle.clone(),
                 },
             )
         }
@@ -160,14 +168,20 @@ pub fn plot(p: &PlotCommand) -> Result<()> {
                     methods: methods(est)?,
                     select: select(task),
                     out: task.out.clone(),
+                    subtitle: task.subtitle.clone(),
                 },
             )
         }
-        PlotCommand::Errors { est, metric, out, inputs } => {
+        PlotCommand::Errors { est, metric, out, subtitle, inputs } => {
             check_out(out)?;
             boxplot::plot_errors(
                 inputs,
-                &boxplot::ErrorsPlot { methods: methods(est)?, metric: *metric, out: out.clone() },
+                &boxplot::ErrorsPlot {
+                    methods: methods(est)?,
+                    metric: *metric,
+                    out: out.clone(),
+                    subtitle: subtitle.clone(),
+                },
             )
         }
         PlotCommand::Slides { slides: s } => slide_plot(s, false),

@@ -5,21 +5,19 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use imutraj_plot::{PALETTE, REF_COLOR, register_fonts};
+use imutraj_plot::{REF_COLOR, register_fonts};
 use serde_json::Value;
 
-use crate::load::{TaskData, colour_index, label};
+use crate::load::{TaskData, label};
 
 /// Points kept per curve of a task figure (the figure is ~900 px wide).
 pub const TASK_POINTS: usize = 300;
 /// Buckets of the whole-recording Ω figure (each keeps its min and max).
 pub const OMEGA_BUCKETS: usize = 700;
 
-/// Okabe & Ito (2008) colours of lib/plot, plus two for methods beyond six.
+/// The method's colour in every figure of the project (lib/plot's `method_colour`).
 pub fn colour(field: &str) -> RGBColor {
-    const EXTRA: [RGBColor; 3] = [RGBColor(120, 120, 120), RGBColor(160, 130, 0), RGBColor(90, 60, 150)];
-    let i = colour_index(field);
-    if i < PALETTE.len() { PALETTE[i] } else { EXTRA[(i - PALETTE.len()) % EXTRA.len()] }
+    imutraj_plot::method_colour(field)
 }
 
 /// CSS `#rrggbb` of a colour.
