@@ -244,7 +244,9 @@ endif
 # HTML reports (issue 21 item 1, docs/report.md): one per recording, and the cohort's index.
 CH3_REPORTS := $(patsubst %/trajectories.ndjson,%/report.html,$(CH3_TRAJ))
 chapter3-recordings: $(CH3_REPORTS)
-$(CH3)/recordings/%/report.html: $(CH3)/recordings/%/trajectories.ndjson
+# After the README: chapter3_report.sh writes each recording's outcomes.ndjson, which the
+# report shows.
+$(CH3)/recordings/%/report.html: $(CH3)/recordings/%/trajectories.ndjson $(CH3)/README.md
 	@$(RELEASE)/imutraj-report recording $(CH3)/recordings/$* --subtitle "$(CH3_SUBTITLE)" --out $@.tmp && mv $@.tmp $@
 $(CH3)/index.html: $(CH3_REPORTS)
 	@$(RELEASE)/imutraj-report index $(patsubst %/report.html,%,$(CH3_REPORTS)) --title "Chapter 3 cohort: $(CH3)" \
