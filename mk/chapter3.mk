@@ -151,7 +151,7 @@ $(CH3)/floor/%.ndjson: $(CH3_DATA)/%.ndjson.gz $(CH3)/cal_ideal.json
 	$(call ch3_session,$(CH3)/floor/$*/sim,none)
 	$(call ch3_true_phases,$(CH3)/floor/$*/sim,$(CH3)/cal_ideal.json,$(CH3)/floor/$*)
 
-# Issue 18's table, every row in one run (`make chapter3-stages`, report split, ~10 min; not
+# Issue 18's table, every row in one run (`make chapter3-stages`, report split, 186 runs, ~30 min on a shared 2-core machine; not
 # part of `make`): the same sessions through the front stage with one change at a time, the
 # ZUPT (and RTS) score rows of each in $(CH3)/stages/STAGE/, the table in $(CH3)/stages.md.
 # Diagnoses with the simulator's truth (true phases, true orientation) are never results.
