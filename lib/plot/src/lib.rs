@@ -212,11 +212,20 @@ mod render_tests {
             quantity: "position".into(),
             scale: 100.0,
             t: t.clone(),
+            phases: vec![(0.1, 0.4, 1), (0.5, 0.9, 2)],
             curves: vec![("reference".into(), p.clone(), true), ("ZUPT".into(), q, false)],
             with_norm: true,
         };
         let s = svg(&fig, "task.svg");
-        for want in ["position x (cm)", "position z (cm)", "time from task start (s)", "ZUPT", "reference"] {
+        for want in [
+            "position x (cm)",
+            "position z (cm)",
+            "time from task start (s)",
+            "ZUPT",
+            "reference",
+            "\nP1\n",
+            "\nP2\n",
+        ] {
             assert!(s.contains(want), "missing {want:?}");
         }
         svg(&fig, "task.png");
@@ -312,6 +321,15 @@ mod colour_tests {
             }
         }
         assert_eq!(method_colour("something else"), RGBColor(120, 120, 120));
+    }
+
+    /// Runs of samples in one dynamic phase become spans; static samples (0, null) split them.
+    #[test]
+    fn phases_become_spans() {
+        let t = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+        let ph = [Some(0), Some(1), Some(1), None, Some(2), Some(2), Some(2), Some(0)];
+        assert_eq!(task::phase_spans(&t, &ph), vec![(0.1, 0.2, 1), (0.4, 0.6, 2)]);
+        assert!(task::phase_spans(&t, &[None; 8]).is_empty());
     }
 
     #[test]

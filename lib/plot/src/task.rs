@@ -23,8 +23,25 @@ pub struct TaskSelect {
 #[derive(Debug, Clone, Default)]
 pub struct TaskSamples {
     pub t: Vec<f64>,
+    /// `phase` of each sample (1–4 dynamic; 0 or none static).
+    pub phase: Vec<Option<i64>>,
     pub reference: Vec<Option<[f64; 3]>>,
     pub series: Vec<Vec<Option<[f64; 3]>>>,
+}
+
+/// Time spans (from the task start, s) of each run of samples in one dynamic phase, with
+/// the phase: what the figures shade (issue 21 item 3).
+pub fn phase_spans(t: &[f64], phase: &[Option<i64>]) -> Vec<(f64, f64, i64)> {
+    let mut out: Vec<(f64, f64, i64)> = Vec::new();
+    for (i, (&ti, p)) in t.iter().zip(phase).enumerate() {
+        if let Some(p @ 1..=4) = p {
+            match out.last_mut() {
+                Some(last) if last.2 == *p && i > 0 && phase[i - 1] == Some(*p) => last.1 = ti,
+                _ => out.push((ti, ti, *p)),
+            }
+        }
+    }
+    out
 }
 
 /// Read the samples of the selected task (the first matching run of samples).
@@ -58,6 +75,7 @@ pub fn read_task(
             let t = rec.f64("t").map_err(at)?;
             let t0 = *t0.get_or_insert(t);
             out.t.push(t - t0);
+            out.phase.push(rec.get("phase").map_err(at)?);
             out.reference.push(rec.vec3_opt(reference).map_err(at)?);
             for (f, s) in fields.iter().zip(out.series.iter_mut()) {
                 s.push(rec.vec3_opt(f).map_err(at)?);
@@ -108,6 +126,8 @@ pub struct AxesFigure {
     /// Scale applied to the data (100 for m → cm).
     pub scale: f64,
     pub t: Vec<f64>,
+    /// Dynamic phases to shade: (start s, end s, phase 1–4), from [`phase_spans`].
+    pub phases: Vec<(f64, f64, i64)>,
     pub curves: Vec<Curve>,
     /// Add a fourth panel with the Euclidean norm.
     pub with_norm: bool,
@@ -153,6 +173,17 @@ impl Figure for AxesFigure {
                 .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(pe)?;
+            // Phases 1–4 shaded, light to dark, under the curves (labelled in the top panel).
+            let (y0, y1) = (chart.y_range().start, chart.y_range().end);
+            for &(a, b, p) in &self.phases {
+                let shade = RGBColor(120, 120, 120).mix(0.06 + 0.04 * p as f64).filled();
+                chart.draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], shade))).map_err(pe)?;
+                if k == 0 {
+                    let label =
+                        Text::new(format!("P{p}"), ((a + b) / 2.0, y1), ("sans-serif", 14).into_font());
+                    chart.draw_series(std::iter::once(label)).map_err(pe)?;
+                }
+            }
             for (name, s, is_ref) in &self.curves {
                 let color = if *is_ref { REF_COLOR } else { super::method_colour(name) };
                 let style = ShapeStyle::from(&color).stroke_width(if *is_ref { 3 } else { 2 });
@@ -225,6 +256,7 @@ pub fn plot_task(inputs: &[PathBuf], o: &TaskPlot) -> Result<()> {
         unit: "cm".into(),
         quantity: "position".into(),
         scale: 100.0,
+        phases: phase_spans(&s.t, &s.phase),
         t: s.t,
         curves,
         with_norm: false,
@@ -263,6 +295,7 @@ pub fn plot_velocity(inputs: &[PathBuf], o: &VelocityPlot) -> Result<()> {
         unit: "m/s".into(),
         quantity: "velocity".into(),
         scale: 1.0,
+        phases: phase_spans(&s.t, &s.phase),
         t: s.t,
         curves,
         with_norm: true,
