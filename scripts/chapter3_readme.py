@@ -65,19 +65,25 @@ def imu_check_line(line):
     """zupt's IMU-only verdict (docs/zupt.md, "Residual check"): the count, the recordings, and
     the ZUPT error of the named tasks beside the others', from scores.ndjson."""
     head = line.split(" (residual", 1)[0].rstrip(".")
-    named, errs = {}, {True: {}, False: {}}
+    named, errs, top = {}, {}, [0.0, 0.0]
     for r in rows_of(f"{d}/scores.ndjson"):
-        if r.get("row") != "task" or r.get("imu_doubtful") is None or r["method"] != "pos_zupt":
+        if r.get("row") != "task" or r.get("imu_doubtful") is None:
             continue
+        errs.setdefault((r["method"], r["imu_doubtful"]), {}).setdefault(r["axis"], []).append(r["mae_cm"])
+        if r["method"] != "pos_zupt" or r["axis"] != "x":
+            continue
+        top = [max(top[0], r.get("imu_residual_mps") or 0.0), max(top[1], r.get("imu_rest_motion_mps") or 0.0)]
         if r["imu_doubtful"]:
             rec = r["input"].split("/")[-2]
-            named[rec] = named.get(rec, 0) + (r["axis"] == "x")
-        errs[r["imu_doubtful"]].setdefault(r["axis"], []).append(r["mae_cm"])
+            named[rec] = named.get(rec, 0) + 1
     def mean(v):
         return " / ".join(f"{sum(v[a]) / len(v[a]):.2f}" for a in "xyz") if v.get("x") else "–"
     recs = ", ".join(f"{k} ({v})" for k, v in sorted(named.items()))
-    return (f"{head}{': ' + recs if recs else ''}. ZUPT error of the named tasks {mean(errs[True])} cm, "
-            f"of the others {mean(errs[False])} cm (x / y / z); nothing is excluded.")
+    by = "; ".join(f"{lab} {mean(errs.get((m, True), {}))} against {mean(errs.get((m, False), {}))}"
+                   for m, lab in (("pos_zupt", "ZUPT"), ("pos_rts", "RTS"), ("pos_opt", "optimised"))
+                   if (m, False) in errs)
+    return (f"{head}{': ' + recs if recs else ''}. Error of the named tasks against the others, x / y / z cm: "
+            f"{by}. Largest residual {top[0]:.3f} m/s, largest rest motion {top[1]:.4f} m/s; nothing is excluded.")
 
 
 def short_skips(text):

@@ -29,4 +29,7 @@ for f in "$here"/../testdata/ue_adl/ADL*.ndjson.gz; do
   rm -f "$out/$r/sim/"*.ndjson "$out/$r/run/"*.ndjson.tmp
 done
 echo "single-task batch: $ok of $((ok + bad)) trials reconstructed end to end ($out)"
+# Their errors together (every participant: a check, not a held-out result).
+cat "$out"/*/run/scores.ndjson > "$out/scores.ndjson" 2> /dev/null
+"$bin/score" --from-rows --format table "$out/scores.ndjson" 2> /dev/null | sed -n '/^| method/,/^$/p' 
 [ "$bad" -eq 0 ]

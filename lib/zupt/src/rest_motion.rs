@@ -53,23 +53,13 @@ pub fn rest_motion(t: &[f64], a: &[[f64; 3]], zero: &[bool], window_s: f64) -> R
             }
         }
     };
-    let mut i = 0;
-    while i < n {
-        if zero[i] {
-            i += 1;
-            continue;
-        }
-        let s = i;
-        while i + 1 < n && !zero[i + 1] {
-            i += 1;
-        }
+    for (s, e) in crate::velocity::dynamic_intervals(&zero[..n]) {
         if s > 0 {
             measure(s, s - 1, -1);
         }
-        if i + 1 < n {
-            measure(i, i + 1, 1);
+        if e + 1 < n {
+            measure(e, e + 1, 1);
         }
-        i += 1;
     }
     out
 }

@@ -27,6 +27,27 @@ fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
+/// The dynamic intervals of `zero` (`zero[i]`: sample i is at rest): each maximal run of
+/// moving samples as its first and last index, in order.
+pub fn dynamic_intervals(zero: &[bool]) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let n = zero.len();
+    let mut i = 0;
+    std::iter::from_fn(move || {
+        while i < n && zero[i] {
+            i += 1;
+        }
+        if i == n {
+            return None;
+        }
+        let s = i;
+        while i + 1 < n && !zero[i + 1] {
+            i += 1;
+        }
+        i += 1;
+        Some((s, i - 1))
+    })
+}
+
 /// Velocity with zero-velocity updates. `zero[i]`: sample i is at rest. `end_at_rest`:
 /// the last sample is known to be at rest (a task ends at the offset of its phase 4), so
 /// an interval that reaches it has its residual there. `linear`: remove the residual
@@ -34,18 +55,8 @@ fn norm(v: [f64; 3]) -> f64 {
 pub fn velocity(t: &[f64], a: &[[f64; 3]], zero: &[bool], linear: bool, end_at_rest: bool) -> Zupt {
     let n = t.len().min(a.len()).min(zero.len());
     let mut out = Zupt { vel: vec![[0.0; 3]; n], ..Zupt::default() };
-    let mut i = 0;
-    while i < n {
-        if zero[i] {
-            i += 1;
-            continue;
-        }
-        // Interval [s, e]; anchor (v = 0) at s-1, or at s for the first sample.
-        let s = i;
-        let mut e = i;
-        while e + 1 < n && !zero[e + 1] {
-            e += 1;
-        }
+    // Interval [s, e]; anchor (v = 0) at s-1, or at s for the first sample.
+    for (s, e) in dynamic_intervals(&zero[..n]) {
         let anchor = s.saturating_sub(1);
         let mut v = [0.0; 3];
         for j in s.max(1)..=e {
@@ -90,7 +101,6 @@ pub fn velocity(t: &[f64], a: &[[f64; 3]], zero: &[bool], linear: bool, end_at_r
                 }
             }
         }
-        i = e + 1;
     }
     out
 }
